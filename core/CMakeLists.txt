@@ -1,0 +1,12 @@
+# The core: std, Eigen and header-only numerics only; no file system, no iostream (DESIGN.md).
+add_library(bodyfit_core STATIC
+  src/status.cpp
+  src/geometry/mesh.cpp
+  src/geometry/halfedge.cpp
+  src/geometry/mesh_codec.cpp
+  src/body/body_basis.cpp
+  src/body/macro_weights.cpp
+)
+target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
+target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_options(bodyfit_core PRIVATE -Wall -Wextra -Wpedantic)

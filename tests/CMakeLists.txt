@@ -1,0 +1,23 @@
+include(GoogleTest)
+
+add_executable(bodyfit_tests
+  core/test_meshes.cpp
+  core/basis_fixture.cpp
+  core/status_test.cpp
+  core/mesh_test.cpp
+  core/halfedge_test.cpp
+  core/obj_io_test.cpp
+  core/mesh_codec_test.cpp
+  core/body_basis_test.cpp
+  core/makehuman_import_test.cpp
+  core/cli_test.cpp
+)
+target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools GTest::gtest_main)
+target_include_directories(bodyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(bodyfit_tests PRIVATE
+  BODYFIT_BASIS_PATH="${BODYFIT_BASIS}"
+  BODYFIT_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
+  BODYFIT_MAKEHUMAN_DIR="${BODYFIT_MAKEHUMAN_DIR}"
+  BODYFIT_CLI_PATH="$<TARGET_FILE:bodyfit>")
+add_dependencies(bodyfit_tests body_basis)
+gtest_discover_tests(bodyfit_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,25 @@
+// The bodyfit CLI's subcommands. Each returns a process exit code and prints its own errors.
+#pragma once
+
+#include <string>
+
+#include "bodyfit/body_basis.h"
+#include "cli/args.h"
+
+namespace bodyfit::cli {
+
+// Where `import-makehuman` writes the basis by default and the other commands look for it:
+// <folder of the executable>/../data/body_basis.bin, i.e. build/data/body_basis.bin.
+std::string defaultBasisPath();
+Result<BodyBasis> loadBasis(const Args& args);
+// Writes a mesh as .obj, or as .bfm (bodyfit's binary mesh) when the path ends in ".bfm".
+Status writeMesh(const std::string& path, const Mesh& mesh, const std::string& comment);
+// Prints "bodyfit <command>: <CodeName>: <message>" to stderr and returns exit code 1.
+int fail(const std::string& command, const Status& status);
+
+int runImportMakehuman(const Args& args);
+int runTemplate(const Args& args);
+int runBody(const Args& args);
+int runSliders(const Args& args);
+
+}  // namespace bodyfit::cli
