@@ -4,6 +4,11 @@ add_library(bodyfit_core STATIC
   src/geometry/mesh.cpp
   src/geometry/halfedge.cpp
   src/geometry/mesh_codec.cpp
+  src/geometry/plane_cut.cpp
+  src/geometry/convex_hull.cpp
+  src/geometry/shortest_path.cpp
+  src/measure/measurement_set.cpp
+  src/measure/measure.cpp
   src/body/body_basis.cpp
   src/body/macro_weights.cpp
 )

@@ -11,11 +11,17 @@ add_executable(bodyfit_tests
   core/body_basis_test.cpp
   core/makehuman_import_test.cpp
   core/cli_test.cpp
+  core/plane_cut_test.cpp
+  core/convex_hull_test.cpp
+  core/ansur_stats_test.cpp
+  core/measure_test.cpp
 )
 target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools GTest::gtest_main)
-target_include_directories(bodyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Tests may reach private core headers (geometry/plane_cut.h ...) to test them directly.
+target_include_directories(bodyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/core/src)
 target_compile_definitions(bodyfit_tests PRIVATE
   BODYFIT_BASIS_PATH="${BODYFIT_BASIS}"
+  BODYFIT_DATA_DIR="${CMAKE_SOURCE_DIR}/data"
   BODYFIT_FIXTURES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures"
   BODYFIT_MAKEHUMAN_DIR="${BODYFIT_MAKEHUMAN_DIR}"
   BODYFIT_CLI_PATH="$<TARGET_FILE:bodyfit>")

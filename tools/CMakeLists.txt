@@ -5,6 +5,10 @@ add_library(bodyfit_tools STATIC
   makehuman/makehuman_import.cpp
   cli/args.cpp
   cli/cmd_body.cpp
+  cli/cmd_ansur.cpp
+  cli/cmd_measure.cpp
+  landmarks/find_landmarks.cpp
+  ansur/ansur_stats.cpp
 )
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bodyfit_tools PUBLIC bodyfit_core nlohmann_json::nlohmann_json)
@@ -35,3 +39,7 @@ add_custom_command(
   COMMENT "Importing the MakeHuman body basis"
   VERBATIM)
 add_custom_target(body_basis ALL DEPENDS "${basis}" "${default_body}")
+
+# The measurement definitions travel with the basis (the CLI finds them beside it).
+configure_file("${CMAKE_SOURCE_DIR}/data/measurements.json"
+               "${CMAKE_BINARY_DIR}/data/measurements.json" COPYONLY)

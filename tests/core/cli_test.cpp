@@ -93,3 +93,32 @@ TEST(Cli, SlidersPrintsJson) {
 
 }  // namespace
 }  // namespace bodyfit
+
+namespace bodyfit {
+namespace {
+
+TEST(Cli, MeasurePrintsEveryMeasurementAndExplains) {
+  const std::string obj = tempPath("measure_default.obj");
+  ASSERT_EQ(runCli("body --out " + obj).exitCode, 0);
+  CliRun run = runCli("measure " + obj);
+  ASSERT_EQ(run.exitCode, 0) << run.output;
+  for (const char* name : {"\"stature\"", "\"waist_circumference\"", "\"body_mass\"",
+                           "\"arm_length\"", "\"wrist_circumference\""})
+    EXPECT_NE(run.output.find(name), std::string::npos) << name;
+  run = runCli("measure --explain " + obj);
+  ASSERT_EQ(run.exitCode, 0) << run.output;
+  for (const char* key : {"\"value\"", "\"kind\": \"girth\"", "\"points\"", "\"plane\"",
+                          "\"origin\"", "\"normal\"", "\"kind\": \"geodesic\""})
+    EXPECT_NE(run.output.find(key), std::string::npos) << key;
+}
+
+TEST(Cli, MeasureRejectsAnotherTopologyNamingTheExpectedCounts) {
+  const CliRun run = runCli("measure " BODYFIT_FIXTURES_DIR "/cube_quads.obj");
+  EXPECT_EQ(run.exitCode, 1);
+  EXPECT_NE(run.output.find("13380 vertices"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("26756 triangles"), std::string::npos) << run.output;
+  EXPECT_EQ(runCli("measure").exitCode, 1);
+}
+
+}  // namespace
+}  // namespace bodyfit

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "bodyfit/body_basis.h"
+#include "bodyfit/measure.h"
 #include "cli/args.h"
 
 namespace bodyfit::cli {
@@ -21,5 +22,12 @@ int runImportMakehuman(const Args& args);
 int runTemplate(const Args& args);
 int runBody(const Args& args);
 int runSliders(const Args& args);
+int runAnsurStats(const Args& args);
+int runFindLandmarks(const Args& args);
+int runMeasure(const Args& args);
+
+// data/measurements.json as the build copies it: <folder of the executable>/../data/.
+std::string defaultDefinitionsPath();
+Result<MeasurementSet> loadDefinitions(const Args& args);
 
 }  // namespace bodyfit::cli

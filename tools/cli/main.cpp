@@ -22,6 +22,15 @@ commands:
         e.g. --set gender=1,height=0.7,measure-waist=-0.3
   sliders [--basis BASIS]
         print every slider with its group, range and default as JSON
+  measure BODY.obj [--explain] [--definitions FILE] [--basis BASIS]
+        print the body's 24 measurements as JSON {name: value} (mm; body_mass in kg); with
+        --explain {name: {value, kind, points, plane}} (the geometry each one used)
+  find-landmarks [--package DIR] [--basis BASIS] [--out FILE]
+        find the landmarks on the template by their rules and write the measurement definitions
+        (default data/measurements.json, committed)
+  ansur-stats --ansur DIR [--out FILE]
+        per-sex mean, SD and correlations of the catalogue measurements in the ANSUR II CSVs
+        (default out: data/ansur2_stats.json)
 
 options:
   -h, --help    this text
@@ -36,7 +45,7 @@ int main(int argc, char** argv) {
     std::fputs(kUsage, argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
   }
-  auto args = parseArgs(argc, argv, {"help"});
+  auto args = parseArgs(argc, argv, {"help", "explain"});
   if (!args.isOk()) return fail(argv[1], args.status());
   const Args& a = args.value();
   if (a.has("help")) {
@@ -47,6 +56,9 @@ int main(int argc, char** argv) {
   if (a.command == "template") return runTemplate(a);
   if (a.command == "body") return runBody(a);
   if (a.command == "sliders") return runSliders(a);
+  if (a.command == "ansur-stats") return runAnsurStats(a);
+  if (a.command == "find-landmarks") return runFindLandmarks(a);
+  if (a.command == "measure") return runMeasure(a);
   std::fprintf(stderr, "bodyfit: unknown command '%s'\n\n%s", a.command.c_str(), kUsage);
   return 2;
 }
