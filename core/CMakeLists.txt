@@ -11,6 +11,10 @@ add_library(bodyfit_core STATIC
   src/measure/measure.cpp
   src/body/body_basis.cpp
   src/body/macro_weights.cpp
+  src/body/body_jacobian.cpp
+  src/model/shape_model.cpp
+  src/model/model_file.cpp
+  src/model/train.cpp
 )
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -15,6 +15,8 @@ add_executable(bodyfit_tests
   core/convex_hull_test.cpp
   core/ansur_stats_test.cpp
   core/measure_test.cpp
+  core/model_test.cpp
+  core/model_fuzz_corpus_test.cpp
 )
 target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools GTest::gtest_main)
 # Tests may reach private core headers (geometry/plane_cut.h ...) to test them directly.
@@ -27,3 +29,9 @@ target_compile_definitions(bodyfit_tests PRIVATE
   BODYFIT_CLI_PATH="$<TARGET_FILE:bodyfit>")
 add_dependencies(bodyfit_tests body_basis)
 gtest_discover_tests(bodyfit_tests DISCOVERY_TIMEOUT 60)
+
+# The CGAL reference for the girth geometry, only where CGAL is installed (libcgal-dev).
+find_package(CGAL QUIET)
+if(CGAL_FOUND)
+  add_subdirectory(reference)
+endif()

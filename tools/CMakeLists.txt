@@ -7,6 +7,7 @@ add_library(bodyfit_tools STATIC
   cli/cmd_body.cpp
   cli/cmd_ansur.cpp
   cli/cmd_measure.cpp
+  cli/cmd_model.cpp
   landmarks/find_landmarks.cpp
   ansur/ansur_stats.cpp
 )

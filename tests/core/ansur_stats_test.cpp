@@ -5,8 +5,7 @@
 // Hand values for the fixture (female: 4 subjects, weightkg 0 in the second; male: 5 subjects,
 // headcircumference 0 in the third):
 //   female stature 1600 1620 1640 1660: mean 1630, SD sqrt(2000/3), p01 1600.6, p99 1659.4
-//   female crotch_length (300+350) (310+355) (320+360) (330+365) = 650 665 680 695: mean 672.5,
-//     SD sqrt(1125/3) = sqrt(375)
+//   female crotch_length (crotchlengthomphalion) 300 310 320 330: mean 315, SD sqrt(500/3)
 //   female body_mass 60 - 70 65 (n = 3): mean 65, SD 5
 //   female age 20 25 30 41: mean 29, SD sqrt(242/3)
 //   female complete cases 1, 3, 4: stature deviations -100/3 20/3 80/3, mass -5 5 0:
@@ -133,7 +132,7 @@ TEST(AnsurStats, MappingTableFollowsTheCatalogue) {
   EXPECT_EQ(names, expected);
   EXPECT_STREQ(kOmitted[0].name, "upper_arm_circumference");
   EXPECT_EQ(kVariables[index("body_mass")].scale, 0.1);
-  EXPECT_STREQ(kVariables[index("crotch_length")].column2, "crotchlengthposterioromphalion");
+  EXPECT_STREQ(kVariables[index("crotch_length")].column, "crotchlengthomphalion");
 }
 
 TEST(AnsurStats, FixtureMeansSdsAndRanges) {
@@ -148,8 +147,8 @@ TEST(AnsurStats, FixtureMeansSdsAndRanges) {
   EXPECT_NEAR(stature.p01, 1600.6, kTol);
   EXPECT_NEAR(stature.p99, 1659.4, kTol);
   const VariableSummary& crotch = f.variables[index("crotch_length")];
-  EXPECT_NEAR(crotch.mean, 672.5, kTol);
-  EXPECT_NEAR(crotch.sd, std::sqrt(375.0), kTol);
+  EXPECT_NEAR(crotch.mean, 315.0, kTol);
+  EXPECT_NEAR(crotch.sd, std::sqrt(500.0 / 3.0), kTol);
   const VariableSummary& age = f.variables[index("age")];
   EXPECT_NEAR(age.mean, 29.0, kTol);
   EXPECT_NEAR(age.sd, std::sqrt(242.0 / 3.0), kTol);
@@ -162,7 +161,7 @@ TEST(AnsurStats, FixtureMeansSdsAndRanges) {
   EXPECT_NEAR(mStature.p01, 1702.0, kTol);
   EXPECT_NEAR(mStature.p99, 1799.6, kTol);
   EXPECT_NEAR(m.variables[index("body_mass")].mean, 84.82, kTol);  // weightkg / 10
-  EXPECT_NEAR(m.variables[index("crotch_length")].sd, std::sqrt(242.5), kTol);
+  EXPECT_NEAR(m.variables[index("crotch_length")].sd, std::sqrt(92.5), kTol);
 }
 
 TEST(AnsurStats, MissingValueLeavesOnlyThatMeasurement) {
@@ -262,8 +261,7 @@ TEST(AnsurStats, JsonIsDeterministicAndDocumented) {
   EXPECT_EQ(json["sources"][0]["file"], "ANSUR_II_FEMALE_Public.csv");
   EXPECT_EQ(json["sources"][1]["rows"], 5);
   EXPECT_EQ(json["omitted"][0]["name"], "upper_arm_circumference");
-  EXPECT_EQ(json["variables"][index("crotch_length")]["ansur"],
-            "crotchlengthomphalion + crotchlengthposterioromphalion");
+  EXPECT_EQ(json["variables"][index("crotch_length")]["ansur"], "crotchlengthomphalion");
   EXPECT_EQ(json["variables"][index("body_mass")]["ansur"], "weightkg / 10");
   EXPECT_EQ(json["variables"][index("body_mass")]["unit"], "kg");
   const nlohmann::json& female = json["sexes"]["female"];

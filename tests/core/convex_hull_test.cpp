@@ -44,7 +44,8 @@ TEST(Orient2d, SignsOfSimpleTriangles) {
   EXPECT_EQ(orient2d({0, 0}, {1, 1}, {3, 3}), 0);
   EXPECT_EQ(orient2d({1, 2}, {1, 2}, {5, -7}), 0);
   EXPECT_EQ(orient2d({1, 2}, {1, 2}, {1, 2}), 0);
-  EXPECT_EQ(orient2d({0.1, 0.1}, {0.2, 0.2}, {0.3, 0.3}), orient2d({0.3, 0.3}, {0.1, 0.1}, {0.2, 0.2}));
+  EXPECT_EQ(orient2d({0.1, 0.1}, {0.2, 0.2}, {0.3, 0.3}),
+            orient2d({0.3, 0.3}, {0.1, 0.1}, {0.2, 0.2}));
 }
 
 TEST(Orient2d, MatchesExactIntegerArithmeticOnNearlyCollinearPoints) {
@@ -104,7 +105,7 @@ TEST(Orient2d, IsExactAtBothEndsOfTheExponentRange) {
   std::mt19937_64 rng(2);
   std::uniform_int_distribution<int64_t> coordinate(-(1 << 20), 1 << 20);
   std::uniform_int_distribution<int> offset(-1, 1);
-  const std::vector<std::pair<int, int>> scales = {{-1054, -1054}, {-1054, 0}, {-600, -500},
+  const std::vector<std::pair<int, int>> scales = {{-1054, -1054}, {-1054, 0},    {-600, -500},
                                                    {1000, 1000},   {1000, -1054}, {-1054, 1003},
                                                    {500, 500},     {-500, 490}};
   for (int trial = 0; trial < 20000; ++trial) {
@@ -114,7 +115,8 @@ TEST(Orient2d, IsExactAtBothEndsOfTheExponentRange) {
     const int64_t cx = ax + k * (bx - ax) + offset(rng), cy = ay + k * (by - ay) + offset(rng);
     if (std::abs(cx) >= (1 << 21) || std::abs(cy) >= (1 << 21)) continue;
     const int expected = exactOrient(ax, ay, bx, by, cx, cy);
-    for (const auto& [m, n] : scales) {
+    for (const auto& scale : scales) {
+      const int m = scale.first, n = scale.second;  // (C++17 lambdas cannot capture bindings)
       auto at = [&](int64_t x, int64_t y) {
         return Vector2d(std::ldexp(double(x), m), std::ldexp(double(y), n));
       };
@@ -265,7 +267,9 @@ TEST(ConvexHull, RandomPointsMatchBruteForce) {
     SCOPED_TRACE(trial);
     const std::vector<uint32_t> hull = convexHull(points);
     expectHull(points, hull);
-    if (hull.size() >= 3) EXPECT_EQ(hullEdges(points, hull), bruteForceEdges(points));
+    if (hull.size() >= 3) {
+      EXPECT_EQ(hullEdges(points, hull), bruteForceEdges(points));
+    }
   }
   // And one large set, checked by the edge test alone.
   std::uniform_real_distribution<double> unit(-100, 100);

@@ -40,10 +40,6 @@ HalfedgeMesh topologyOf(const Mesh& mesh) {
   return std::move(built).value();
 }
 
-std::vector<CutLoop> cut(const Mesh& mesh, const Plane& plane) {
-  return geometry::cutLoops(topologyOf(mesh), mesh, plane);
-}
-
 Plane plane(const Vector3d& origin, const Vector3d& normal) {
   Plane p;
   p.origin = origin;
@@ -108,8 +104,7 @@ Vector3d centroid(const CutLoop& loop) {
 }
 
 Mesh translated(Mesh mesh, const Vector3d& offset) {
-  for (std::size_t v = 0; v < mesh.vertexCount(); ++v)
-    mesh.setVertex(v, mesh.vertex(v) + offset);
+  for (std::size_t v = 0; v < mesh.vertexCount(); ++v) mesh.setVertex(v, mesh.vertex(v) + offset);
   return mesh;
 }
 
@@ -136,7 +131,9 @@ std::vector<CutLoop> checkedCut(const Mesh& mesh, const Plane& plane, const std:
     edgeFaces[{std::min(a, b), std::max(a, b)}].push_back(topology.face(h));
     vertexFaces[a].push_back(topology.face(h));
   }
-  auto key = [](const CutPoint& p) { return std::make_pair(std::min(p.a, p.b), std::max(p.a, p.b)); };
+  auto key = [](const CutPoint& p) {
+    return std::make_pair(std::min(p.a, p.b), std::max(p.a, p.b));
+  };
   // The walk drops a point equal to the one before it (around a vertex on the plane, along a
   // zero-area triangle, or where rounding lands two crossings on one point), so the points either
   // side of dropped ones share a face only through them: collect, for every crossing position
@@ -153,7 +150,8 @@ std::vector<CutLoop> checkedCut(const Mesh& mesh, const Plane& plane, const std:
     const Vector3d x = (1 - t) * mesh.vertex(a) + t * mesh.vertex(b);
     facesAt[key3(x)].insert(faces.begin(), faces.end());
     for (uint32_t v : {a, b}) {
-      if (x == mesh.vertex(v)) facesAt[key3(x)].insert(vertexFaces[v].begin(), vertexFaces[v].end());
+      if (x == mesh.vertex(v))
+        facesAt[key3(x)].insert(vertexFaces[v].begin(), vertexFaces[v].end());
     }
   }
   auto facesOf = [&](const CutPoint& p) {
@@ -198,9 +196,9 @@ std::vector<CutLoop> checkedCut(const Mesh& mesh, const Plane& plane, const std:
     for (const CutPoint& p : loop.points) onLoops.insert(key3(p.position));
   }
   for (const auto& [position, faces] : facesAt) {
-    EXPECT_EQ(onLoops.count(position), 1u) << "crossing at " << std::get<0>(position) << ", "
-                                           << std::get<1>(position) << ", "
-                                           << std::get<2>(position) << " is on no loop";
+    EXPECT_EQ(onLoops.count(position), 1u)
+        << "crossing at " << std::get<0>(position) << ", " << std::get<1>(position) << ", "
+        << std::get<2>(position) << " is on no loop";
   }
   if (topology.nonManifoldEdgeCount() == 0) {
     for (const auto& [edge, count] : uses) EXPECT_EQ(count, 1) << edge.first << "-" << edge.second;
@@ -610,10 +608,11 @@ TEST(PlaneCut, LoopsTouchingAtAVertexStaySeparate) {
 
 TEST(PlaneCut, PlaneBasisIsRightHandedAndOrthonormal) {
   // The axes, both signs of zero in z (the formula branches on its sign), and almost −z.
-  std::vector<Vector3d> normals = {
-      Vector3d::UnitX(),   Vector3d::UnitY(),     Vector3d::UnitZ(),   -Vector3d::UnitX(),
-      -Vector3d::UnitY(),  -Vector3d::UnitZ(),    Vector3d(1, 0, -0.0), Vector3d(0, 1, -0.0),
-      Vector3d(0.6, 0.8, -0.0), Vector3d(1e-300, 0, -1).normalized()};
+  std::vector<Vector3d> normals = {Vector3d::UnitX(),        Vector3d::UnitY(),
+                                   Vector3d::UnitZ(),        -Vector3d::UnitX(),
+                                   -Vector3d::UnitY(),       -Vector3d::UnitZ(),
+                                   Vector3d(1, 0, -0.0),     Vector3d(0, 1, -0.0),
+                                   Vector3d(0.6, 0.8, -0.0), Vector3d(1e-300, 0, -1).normalized()};
   std::mt19937 rng(3);
   std::normal_distribution<double> gauss;
   for (int i = 0; i < 1000; ++i)
@@ -661,19 +660,20 @@ TEST(PlaneCut, BodyCutsFindTheLimbsAndRunInMicroseconds) {
   const auto start = std::chrono::steady_clock::now();
   for (int rep = 0; rep < repeats; ++rep) {
     for (const Plane& p : planes) {
-      for (const CutLoop& loop : geometry::cutLoops(topology, body, p)) points += loop.points.size();
+      for (const CutLoop& loop : geometry::cutLoops(topology, body, p))
+        points += loop.points.size();
     }
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double perCutUs = 1e6 * seconds / (repeats * planes.size());
-  std::printf("[ timing   ] cutLoops on the default body (%zu vertices): %.1f us per cut, %.0f "
-              "points per cut\n",
-              body.vertexCount(), perCutUs,
-              static_cast<double>(points) / (repeats * planes.size()));
+  std::printf(
+      "[ timing   ] cutLoops on the default body (%zu vertices): %.1f us per cut, %.0f "
+      "points per cut\n",
+      body.vertexCount(), perCutUs, static_cast<double>(points) / (repeats * planes.size()));
   ::testing::Test::RecordProperty("cut_us", std::to_string(perCutUs));
-#ifdef NDEBUG
-  // Generous against a loaded 2-core machine or a sanitizer build; the target is ≲ 50 µs.
+#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
+  // Generous against a loaded 2-core machine; the target is ≲ 50 µs.
   EXPECT_LT(perCutUs, 1000);
 #endif
 }

@@ -55,7 +55,6 @@ double percentile(const std::vector<double>& sorted, double p) {
 
 std::string ansurExpression(const Variable& v) {
   std::string text = v.column;
-  if (v.column2) text += std::string(" + ") + v.column2;
   if (v.scale != 1.0) {
     char divisor[32];
     std::snprintf(divisor, sizeof divisor, "%g", 1.0 / v.scale);
@@ -205,18 +204,10 @@ Result<AnsurSample> readAnsur(const std::string& csvPath) {
                   csvPath + ": " + (count == 0 ? "no column '" : "more than one column '") + name +
                       "' (needed for " + variable + ")");
   };
-  struct Source {
-    std::size_t column, column2;
-    bool hasColumn2;
-  };
-  std::vector<Source> sources;
+  std::vector<std::size_t> sources;
   for (const Variable& v : kVariables) {
-    Source source{0, 0, v.column2 != nullptr};
-    BODYFIT_ASSIGN_OR_RETURN(source.column, findColumn(v.column, v.name));
-    if (v.column2) {
-      BODYFIT_ASSIGN_OR_RETURN(source.column2, findColumn(v.column2, v.name));
-    }
-    sources.push_back(source);
+    BODYFIT_ASSIGN_OR_RETURN(const std::size_t column, findColumn(v.column, v.name));
+    sources.push_back(column);
   }
 
   AnsurSample sample;
@@ -235,14 +226,9 @@ Result<AnsurSample> readAnsur(const std::string& csvPath) {
     };
     std::vector<std::optional<double>> values(kVariables.size());
     for (std::size_t j = 0; j < kVariables.size(); ++j) {
-      BODYFIT_ASSIGN_OR_RETURN(const double a, cell(sources[j].column));
-      double b = 0;
-      if (sources[j].hasColumn2) {  // braces: the macro is several statements
-        BODYFIT_ASSIGN_OR_RETURN(b, cell(sources[j].column2));
-      }
-      // 0 is the survey's "not measured"; a sum is missing when any part is.
-      if (a == 0 || (sources[j].hasColumn2 && b == 0)) continue;
-      values[j] = (a + b) * kVariables[j].scale;
+      BODYFIT_ASSIGN_OR_RETURN(const double a, cell(sources[j]));
+      if (a == 0) continue;  // the survey's "not measured"
+      values[j] = a * kVariables[j].scale;
     }
     sample.values.push_back(std::move(values));
   }

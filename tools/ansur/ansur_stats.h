@@ -8,8 +8,7 @@
 // the repository; only the derived statistics are (data/ansur2_stats.json).
 //
 // Missing values (a 0 cell, the survey's "not measured"):
-// - a subject is dropped from the statistics of a measurement whose value is missing (a derived
-//   measurement, e.g. crotch_length = front + back, is missing when any of its columns is); the
+// - a subject is dropped from the statistics of a measurement whose value is missing; the
 //   per-measurement n, mean, sd, min, max and percentiles use every subject that has it;
 // - covariance and correlation use complete cases only (subjects with all variables present), so
 //   the matrices are one consistent sample: positive semidefinite and usable for a Cholesky
@@ -32,41 +31,44 @@ namespace bodyfit::ansur {
 
 // One output variable: a bodyfit measurement name and how it comes from ANSUR columns.
 struct Variable {
-  const char* name;     // bodyfit name (MEASUREMENTS.md), or "age"
-  const char* column;   // ANSUR II column
-  const char* column2;  // a second column added to the first, or nullptr
-  double scale;         // value = (column [+ column2]) * scale
-  const char* unit;     // "mm", "kg" or "years"
+  const char* name;    // bodyfit name (MEASUREMENTS.md), or "age"
+  const char* column;  // ANSUR II column
+  double scale;        // value = column * scale
+  const char* unit;    // "mm", "kg" or "years"
 };
 
 // THE mapping table: the catalogue measurements in MEASUREMENTS.md order (those ANSUR has), then
 // age. Column names match the CSV header case-insensitively (the files disagree on case).
 inline constexpr std::array<Variable, 24> kVariables = {{
-    {"stature", "stature", nullptr, 1.0, "mm"},
-    {"cervicale_height", "cervicaleheight", nullptr, 1.0, "mm"},
-    {"waist_height", "waistheightomphalion", nullptr, 1.0, "mm"},
-    {"crotch_height", "crotchheight", nullptr, 1.0, "mm"},
-    {"knee_height", "kneeheightmidpatella", nullptr, 1.0, "mm"},
-    {"shoulder_breadth", "biacromialbreadth", nullptr, 1.0, "mm"},
-    {"hip_breadth", "hipbreadth", nullptr, 1.0, "mm"},
-    {"upper_arm_length", "acromionradialelength", nullptr, 1.0, "mm"},
-    {"forearm_length", "radialestylionlength", nullptr, 1.0, "mm"},
-    {"arm_length", "sleeveoutseam", nullptr, 1.0, "mm"},
-    {"back_waist_length", "waistbacklength", nullptr, 1.0, "mm"},
-    {"crotch_length", "crotchlengthomphalion", "crotchlengthposterioromphalion", 1.0, "mm"},
-    {"head_circumference", "headcircumference", nullptr, 1.0, "mm"},
-    {"neck_circumference", "neckcircumference", nullptr, 1.0, "mm"},
-    {"shoulder_circumference", "shouldercircumference", nullptr, 1.0, "mm"},
-    {"chest_circumference", "chestcircumference", nullptr, 1.0, "mm"},
-    {"waist_circumference", "waistcircumference", nullptr, 1.0, "mm"},
-    {"hip_circumference", "buttockcircumference", nullptr, 1.0, "mm"},
-    {"thigh_circumference", "thighcircumference", nullptr, 1.0, "mm"},
-    {"calf_circumference", "calfcircumference", nullptr, 1.0, "mm"},
-    {"ankle_circumference", "anklecircumference", nullptr, 1.0, "mm"},
+    {"stature", "stature", 1.0, "mm"},
+    {"cervicale_height", "cervicaleheight", 1.0, "mm"},
+    {"waist_height", "waistheightomphalion", 1.0, "mm"},
+    {"crotch_height", "crotchheight", 1.0, "mm"},
+    {"knee_height", "kneeheightmidpatella", 1.0, "mm"},
+    {"shoulder_breadth", "biacromialbreadth", 1.0, "mm"},
+    {"hip_breadth", "hipbreadth", 1.0, "mm"},
+    {"upper_arm_length", "acromionradialelength", 1.0, "mm"},
+    {"forearm_length", "radialestylionlength", 1.0, "mm"},
+    {"arm_length", "sleeveoutseam", 1.0, "mm"},
+    {"back_waist_length", "waistbacklength", 1.0, "mm"},
+    // crotchlengthomphalion already runs from the front omphalion through the crotch to the back
+    // omphalion level (female mean 621 mm); crotchlengthposterioromphalion (342 mm) is its back
+    // part, so MEASUREMENTS.md's sum of the two counts the back twice (963 mm, against 574-607 mm
+    // for the same path on the default bodies). Decided by measurement: the front column alone.
+    {"crotch_length", "crotchlengthomphalion", 1.0, "mm"},
+    {"head_circumference", "headcircumference", 1.0, "mm"},
+    {"neck_circumference", "neckcircumference", 1.0, "mm"},
+    {"shoulder_circumference", "shouldercircumference", 1.0, "mm"},
+    {"chest_circumference", "chestcircumference", 1.0, "mm"},
+    {"waist_circumference", "waistcircumference", 1.0, "mm"},
+    {"hip_circumference", "buttockcircumference", 1.0, "mm"},
+    {"thigh_circumference", "thighcircumference", 1.0, "mm"},
+    {"calf_circumference", "calfcircumference", 1.0, "mm"},
+    {"ankle_circumference", "anklecircumference", 1.0, "mm"},
     // upper_arm_circumference sits here in the catalogue: see kOmitted.
-    {"wrist_circumference", "wristcircumference", nullptr, 1.0, "mm"},
-    {"body_mass", "weightkg", nullptr, 0.1, "kg"},  // weightkg is in tenths of a kilogram
-    {"age", "Age", nullptr, 1.0, "years"},
+    {"wrist_circumference", "wristcircumference", 1.0, "mm"},
+    {"body_mass", "weightkg", 0.1, "kg"},  // weightkg is in tenths of a kilogram
+    {"age", "Age", 1.0, "years"},
 }};
 
 // Catalogue measurements with no ANSUR II column, and why.

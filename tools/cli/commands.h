@@ -25,6 +25,8 @@ int runSliders(const Args& args);
 int runAnsurStats(const Args& args);
 int runFindLandmarks(const Args& args);
 int runMeasure(const Args& args);
+int runTrain(const Args& args);
+int runModelInfo(const Args& args);
 
 // data/measurements.json as the build copies it: <folder of the executable>/../data/.
 std::string defaultDefinitionsPath();

@@ -31,6 +31,14 @@ commands:
   ansur-stats --ansur DIR [--out FILE]
         per-sex mean, SD and correlations of the catalogue measurements in the ANSUR II CSVs
         (default out: data/ansur2_stats.json)
+  train --meshes DIR --out MODEL [--components K] [--max-components K] [--definitions FILE]
+        [--test-fraction F] [--seed S] [--density KG_M3] [--basis-storage int16|float32]
+        [--provenance FILE.json] [--report FILE]
+        build a shape model from every *.obj in DIR (registered bodies with the template's
+        topology, sorted by name); prints the training report as JSON
+  model-info --model MODEL
+        print what a model file holds as JSON: vertices, faces, components, training_bodies,
+        explained_variance, measurements, population {names, mean, covariance}, provenance
 
 options:
   -h, --help    this text
@@ -59,6 +67,8 @@ int main(int argc, char** argv) {
   if (a.command == "ansur-stats") return runAnsurStats(a);
   if (a.command == "find-landmarks") return runFindLandmarks(a);
   if (a.command == "measure") return runMeasure(a);
+  if (a.command == "train") return runTrain(a);
+  if (a.command == "model-info") return runModelInfo(a);
   std::fprintf(stderr, "bodyfit: unknown command '%s'\n\n%s", a.command.c_str(), kUsage);
   return 2;
 }

@@ -14,9 +14,9 @@
 
 #include "geometry/plane_cut.h"
 
-// Contracting a·b − c into a fused multiply-add would change the rounding the error-free
-// transformations below rely on. Clang contracts by default; GCC only in its GNU modes, and the
-// build uses ISO C++17.
+// Contracting a·b − c into a fused multiply-add would change the rounding that Dekker's product
+// below relies on. Clang contracts by default (GCC only in its GNU modes, where twoProduct uses an
+// explicit fma whenever the hardware has one).
 #if defined(__clang__)
 #pragma clang fp contract(off)
 #endif
@@ -50,14 +50,20 @@ inline void split(double a, double& high, double& low) {
   low = a - high;
 }
 
-// a·b = product + error exactly. Dekker's split rather than std::fma: the wasm target has no
-// fused multiply-add, and a software fma is far slower than these few operations.
+// a·b = product + error exactly. With hardware fused multiply-add (GCC says so by __FP_FAST_FMA)
+// the error is one fma; otherwise Dekker's split, as on the wasm target, which has no fma and
+// where a software one would be far slower. (Without an fma instruction nothing can be
+// contracted, and clang's contraction is off above, so the split stays exact.)
 inline void twoProduct(double a, double b, double& product, double& error) {
   product = a * b;
+#if defined(__FP_FAST_FMA)
+  error = std::fma(a, b, -product);
+#else
   double aHigh, aLow, bHigh, bLow;
   split(a, aHigh, aLow);
   split(b, bHigh, bLow);
   error = aLow * bLow - (((product - aHigh * bHigh) - aLow * bHigh) - aHigh * bLow);
+#endif
 }
 
 // Adds b to the expansion e[0..n) (nonoverlapping, increasing magnitude, no zeros) in place and
@@ -83,8 +89,8 @@ int sign(double x) { return (x > 0) - (x < 0); }
 struct Products {
   double x[6], y[6];
   Products(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c)
-      : x{a.x(), -a.y(), b.x(), -b.y(), c.x(), -c.y()},
-        y{b.y(), b.x(), c.y(), c.x(), a.y(), a.x()} {}
+      : x{a.x(), -a.y(), b.x(), -b.y(), c.x(), -c.y()}, y{b.y(), b.x(), c.y(),
+                                                          c.x(), a.y(), a.x()} {}
 };
 
 // Every product and its rounding error are representable when each non-zero coordinate lies in

@@ -9,11 +9,11 @@
 // injective (its inverse is face(twin(down))), so a walk either comes back to its first face or
 // stops at a missing twin (a boundary or non-manifold edge); it can never cycle elsewhere, and a
 // visited-face flag is all the bookkeeping needed.
+#include "geometry/plane_cut.h"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-
-#include "geometry/plane_cut.h"
 
 namespace bodyfit::geometry {
 namespace {
@@ -51,8 +51,7 @@ class Cutter {
   uint32_t up(uint32_t f) const { return 3 * f + kUp[mask(f)]; }
 
   // The crossing on the edge of h. Endpoints are ordered (above, below) whichever way h runs, so
-  // both half-edges of an edge give bit-identical points, and dA − dB >= dA > 0 never divides by
-  // zero.
+  // both half-edges of an edge give bit-identical points, and dA >= 0 > dB makes dA − dB > 0.
   CutPoint point(uint32_t h) const {
     uint32_t a = topology_.tail(h), b = topology_.tip(h);
     if (!above_[a]) std::swap(a, b);

@@ -38,6 +38,9 @@ struct CutLoop {
 // Side convention: a vertex with signedDistance >= 0 counts as above, so a vertex exactly on the
 // plane never breaks a loop and no edge is crossed twice; tangent planes give no loop or a
 // degenerate one, never a crash. `topology` must be built from a mesh with mesh's indices.
+// Each CutPoint has a above and b below; consecutive points with equal positions (the crossings
+// around a vertex on the plane) are kept once. On a mesh oriented outwards, closed loops run
+// counter-clockwise seen from the side `normal` points to (holes clockwise).
 std::vector<CutLoop> cutLoops(const HalfedgeMesh& topology, const Mesh& mesh, const Plane& plane);
 
 // Two unit vectors spanning the plane orthogonal to unit `normal`, (u, v, normal) right-handed.

@@ -343,19 +343,26 @@ Result<std::vector<MeasurementResult>> Measurer::measureDetailed(const Mesh& bod
       case MeasurementKind::kVolume: {
         const double scale = m.densityKgPerM3 * kMm3ToM3;
         out.value = signedVolume(body) * scale;
-        if (gradients)
+        if (gradients) {
+          // Every vertex moves the volume: accumulate densely, not through the sparse builder.
+          std::vector<Vector3d> dense(body.vertexCount(), Vector3d::Zero());
           for (std::size_t f = 0; f < body.triangleCount(); ++f) {
             const uint32_t* t = &body.indices[3 * f];
             const Vector3d a = body.vertex(t[0]), b = body.vertex(t[1]), c = body.vertex(t[2]);
             // ∂(a·(b×c))/∂a = b×c, and cyclically; volume = Σ / 6.
-            g.add(t[0], scale / 6 * b.cross(c));
-            g.add(t[1], scale / 6 * c.cross(a));
-            g.add(t[2], scale / 6 * a.cross(b));
+            dense[t[0]] += b.cross(c);
+            dense[t[1]] += c.cross(a);
+            dense[t[2]] += a.cross(b);
           }
+          for (uint32_t v = 0; v < body.vertexCount(); ++v) {
+            out.gradient.vertices.push_back(v);
+            out.gradient.d.push_back(scale / 6 * dense[v]);
+          }
+        }
         break;
       }
     }
-    if (gradients) out.gradient = g.finish();
+    if (gradients && m.kind != MeasurementKind::kVolume) out.gradient = g.finish();
   }
   return results;
 }

@@ -1,0 +1,142 @@
+// The statistical shape model (METHOD.md §2, after Wuhrer & Shu 2013): a PCA of registered bodies,
+// the joint Gaussian of (PCA weights W, measurements P) and the full-set regression W = B·[P; 1].
+//
+//   X = A w + μ            reconstruct()        A: 3V×K, orthonormal columns; μ: 3V (mm)
+//   w = Aᵀ (X − μ)         project()
+//   w = B · [P; 1]         regress()            B: K × (M + 1), ridge λ on standardised P
+//
+// The joint mean / covariance of z = (W, P) (K + M) is what conditioning on any subset of the
+// measurements needs. With the ridge used here, conditioning on all M measurements with
+// Σ_PP + λ·diag(Σ_PP) in place of Σ_PP reproduces B exactly (train.cpp).
+//
+// File format (little-endian, version kShapeModelVersion), loaded from bytes (the core does no
+// I/O):
+//   0   char[8]  magic "BFMODEL\0"
+//   8   uint32   format version
+//   12  uint32   header length H
+//   16  H bytes  JSON header (UTF-8), then zero padding to a multiple of 4
+//   D   arrays   at D + offset for each entry of header "arrays" (offsets multiples of 4, in table
+//                order, contiguous up to 4-byte padding)
+//   ..  uint32   FNV-1a 32 checksum (fnv1a32) of every byte before it
+// Header fields: format, units ("mm"), template {vertices, triangles}, components (K),
+// training_bodies (N), density_kg_m3, explained_variance [K], measurement_names [M], definitions
+// (MeasurementSet::toJson as an object: landmarks and measurements), regression {ridge_lambda,
+// standardised}, test_split {indices, ids}, provenance (object), arrays [{name, dtype, shape,
+// offset, bytes}]. dtypes: "f32", "f64", "u32", "i16". Arrays, in this order:
+//   faces            u32 [T, 3]
+//   mean             f32 [V, 3]
+//   basis            f32 [K, 3V] (column k of A is row k), or i16 [K, 3V] with
+//   basis_scale      f32 [K]     (present iff basis is i16): A_jk = basis[k][j] · basis_scale[k]
+//   variances        f64 [K]     σ_k² of the training weights
+//   joint_mean       f64 [K + M]
+//   joint_covariance f64 [K + M, K + M]  (row-major)
+//   regression       f64 [K, M + 1]      (row-major; last column is the intercept)
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bodyfit/measure.h"
+#include "bodyfit/mesh.h"
+#include "bodyfit/status.h"
+
+namespace bodyfit {
+
+inline constexpr uint32_t kShapeModelVersion = 1;
+
+// How the principal directions are stored. kInt16 quantises each column to int16 with its own
+// scale (max |a| / 32767): half the bytes of float32; its reconstruction effect is measured by the
+// trainer (TrainingReport::quantisationMaxErrorMm) and kept ≤ 0.1 mm.
+enum class BasisStorage { kFloat32, kInt16 };
+
+class ShapeModel {
+ public:
+  // Everything a model holds. fromParts checks it and stores the basis in `basisStorage` form; the
+  // model then holds exactly what its bytes hold (mean rounded to float32, basis to its storage),
+  // so toBytes ∘ fromBytes is the identity and a trained model behaves as its loaded file does.
+  struct Parts {
+    uint32_t vertexCount = 0;
+    std::vector<uint32_t> faces;  // 3 per triangle (the template's)
+    MeasurementSet definitions;   // M = definitions.measurements.size(), in this order
+    Eigen::VectorXd mean;         // μ, 3V, mm
+    Eigen::MatrixXd basis;        // A, 3V × K
+    BasisStorage basisStorage = BasisStorage::kInt16;
+    Eigen::VectorXd variances;          // σ_k², K
+    Eigen::VectorXd explainedVariance;  // fraction of the total training variance, K
+    Eigen::VectorXd jointMean;          // K + M: (W, P)
+    Eigen::MatrixXd jointCovariance;    // (K + M)², sample covariance (1 / (N − 1))
+    Eigen::MatrixXd regression;         // B, K × (M + 1)
+    double ridgeLambda = 0;             // on standardised measurements (train.h)
+    double densityKgPerM3 = 0;          // of body_mass (also in the volume definitions)
+    uint32_t trainingBodies = 0;        // N
+    std::vector<uint32_t> testIndices;  // held-out bodies: indices into the trainer's input
+    std::vector<std::string> testIds;   // and their names (same length)
+    std::string provenanceJson = "{}";  // a JSON object: sources, licences, seeds, tool version
+  };
+
+  // InvalidArgument naming the first inconsistency: sizes that disagree with V / K / M, face
+  // indices out of range, non-finite values, negative variances, provenance not a JSON object.
+  static Result<ShapeModel> fromParts(Parts parts);
+
+  // Parses toBytes() output. ModelFormat naming what is wrong (truncated, wrong magic, checksum
+  // mismatch, header JSON, a missing or mistyped field, an unknown dtype or array, an array whose
+  // shape disagrees with V / K / M, a non-finite value naming its array); ModelVersion for another
+  // format version. Never reads outside [data, data + size).
+  static Result<ShapeModel> fromBytes(const uint8_t* data, std::size_t size);
+  // Deterministic: the same model gives the same bytes.
+  std::vector<uint8_t> toBytes() const;
+
+  std::size_t vertexCount() const { return parts_.vertexCount; }
+  std::size_t triangleCount() const { return parts_.faces.size() / 3; }
+  std::size_t components() const { return static_cast<std::size_t>(parts_.basis.cols()); }
+  std::size_t measurementCount() const { return parts_.definitions.measurements.size(); }
+  const std::vector<uint32_t>& faces() const { return parts_.faces; }
+  const MeasurementSet& definitions() const { return parts_.definitions; }
+  std::vector<std::string> measurementNames() const;
+  // Index of a measurement by name, or −1.
+  int measurementIndex(const std::string& name) const;
+  const Eigen::VectorXd& mean() const { return parts_.mean; }
+  const Eigen::MatrixXd& basis() const { return parts_.basis; }
+  BasisStorage basisStorage() const { return parts_.basisStorage; }
+  const Eigen::VectorXd& variances() const { return parts_.variances; }
+  const Eigen::VectorXd& explainedVariance() const { return parts_.explainedVariance; }
+  const Eigen::VectorXd& jointMean() const { return parts_.jointMean; }
+  const Eigen::MatrixXd& jointCovariance() const { return parts_.jointCovariance; }
+  const Eigen::MatrixXd& regression() const { return parts_.regression; }
+  double ridgeLambda() const { return parts_.ridgeLambda; }
+  double densityKgPerM3() const { return parts_.densityKgPerM3; }
+  std::size_t trainingBodies() const { return parts_.trainingBodies; }
+  const std::vector<uint32_t>& testIndices() const { return parts_.testIndices; }
+  const std::vector<std::string>& testIds() const { return parts_.testIds; }
+  // Compact JSON text of the provenance object.
+  const std::string& provenanceJson() const { return parts_.provenanceJson; }
+
+  // The mean body μ with the template's faces (a valid template for Measurer::create).
+  Mesh meanMesh() const;
+  // X = A w + μ. Precondition: weights.size() == components() (asserted; in release builds
+  // missing weights count as 0 and extra ones are ignored).
+  Mesh reconstruct(const Eigen::VectorXd& weights) const;
+  // w = Aᵀ (X − μ). Precondition: body.vertexCount() == vertexCount() (asserted; in release builds
+  // another size gives zero weights).
+  Eigen::VectorXd project(const Mesh& body) const;
+  // w = B · [P; 1], P in definition order (mm, kg for body_mass). Precondition:
+  // measurements.size() == measurementCount() (asserted; zero weights otherwise).
+  Eigen::VectorXd regress(const Eigen::VectorXd& measurements) const;
+
+ private:
+  ShapeModel() = default;
+  Parts parts_;
+  // The stored form of the basis (toBytes writes exactly these).
+  std::vector<int16_t> basisQuantised_;  // kInt16: K × 3V, column k contiguous
+  std::vector<float> basisScale_;        // kInt16: K
+
+  // Shared by fromParts and fromBytes (shape_model.cpp): the consistency checks, as a message
+  // (empty when consistent), and the dequantised basis from the stored form.
+  static std::string inconsistency(const Parts& parts);
+  void dequantiseBasis();
+};
+
+}  // namespace bodyfit

@@ -1,0 +1,543 @@
+// The shape model's file format (layout in bodyfit/model.h): written deterministically, read
+// defensively. The bytes may come from anywhere (a download, a user's file, a fuzzer), so every
+// header field's type is checked, every size is checked against the bytes actually present before
+// anything is allocated or read, and nothing throws.
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "bodyfit/mesh_codec.h"
+#include "bodyfit/model.h"
+#include "io/byte_io.h"
+
+namespace bodyfit {
+namespace {
+
+using ordered_json = nlohmann::ordered_json;
+
+constexpr char kMagic[8] = {'B', 'F', 'M', 'O', 'D', 'E', 'L', 0};
+constexpr std::size_t kPrefixBytes = sizeof kMagic + 8;  // magic, version, header length
+constexpr const char* kFormatName = "bodyfit shape model";
+// Deep enough for any header this code writes (definitions nest 5 levels), shallow enough that
+// serialising a hostile header again (recursive in nlohmann::json) cannot exhaust the stack.
+constexpr int kMaxHeaderDepth = 32;
+// Bounds that keep every size computation far from overflow (a body has ~13k vertices).
+constexpr uint64_t kMaxCount = uint64_t{1} << 31;
+
+Status formatError(const std::string& what) {
+  return Status(ErrorCode::kModelFormat, "shape model: " + what);
+}
+
+std::string dumpSafe(const ordered_json& j) {
+  return j.dump(-1, ' ', false, ordered_json::error_handler_t::replace);
+}
+
+std::size_t align4(std::size_t n) { return (n + 3) & ~std::size_t{3}; }
+
+// Nesting depth of JSON text, outside strings (a pre-check: the parser itself is iterative).
+int jsonDepth(const std::string& text) {
+  int depth = 0, worst = 0;
+  bool inString = false, escaped = false;
+  for (char c : text) {
+    if (inString) {
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        inString = false;
+      continue;
+    }
+    if (c == '"') inString = true;
+    if (c == '[' || c == '{') worst = std::max(worst, ++depth);
+    if (c == ']' || c == '}') --depth;
+  }
+  return worst;
+}
+
+enum class Dtype { kF32, kF64, kU32, kI16 };
+struct DtypeInfo {
+  Dtype dtype;
+  const char* name;
+  std::size_t size;
+};
+constexpr DtypeInfo kDtypes[] = {{Dtype::kF32, "f32", 4},
+                                 {Dtype::kF64, "f64", 8},
+                                 {Dtype::kU32, "u32", 4},
+                                 {Dtype::kI16, "i16", 2}};
+
+const DtypeInfo& info(Dtype d) {
+  for (const DtypeInfo& i : kDtypes)
+    if (i.dtype == d) return i;
+  return kDtypes[0];
+}
+
+// One array as written: its bytes and its table entry.
+struct OutArray {
+  std::string name;
+  Dtype dtype;
+  std::vector<uint64_t> shape;
+  std::vector<uint8_t> bytes;
+};
+
+template <typename T>
+OutArray makeArray(const std::string& name, Dtype dtype, std::vector<uint64_t> shape,
+                   const std::vector<T>& values) {
+  OutArray a{name, dtype, std::move(shape), {}};
+  a.bytes.resize(values.size() * sizeof(T));
+  if (!values.empty()) std::memcpy(a.bytes.data(), values.data(), a.bytes.size());
+  return a;
+}
+
+std::vector<double> rowMajor(const Eigen::MatrixXd& m) {
+  std::vector<double> out;
+  out.reserve(static_cast<std::size_t>(m.size()));
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c) out.push_back(m(r, c));
+  return out;
+}
+
+std::string shapeText(const std::vector<uint64_t>& shape) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + "]";
+}
+
+// A table entry as read, with its place in the data section.
+struct InArray {
+  std::string name;
+  Dtype dtype = Dtype::kF32;
+  std::vector<uint64_t> shape;
+  uint64_t count = 0, offset = 0, bytes = 0;
+};
+
+// Typed header access: a missing or mistyped field is a ModelFormat error naming it.
+class Header {
+ public:
+  explicit Header(const ordered_json& obj, std::string where = "header")
+      : obj_(obj), where_(std::move(where)) {}
+  const ordered_json* find(const char* key) const {
+    auto it = obj_.find(key);
+    return it == obj_.end() ? nullptr : &*it;
+  }
+  Status count(const char* key, uint64_t& out, uint64_t max = kMaxCount) const {
+    const ordered_json* j = find(key);
+    if (!j) return missing(key);
+    if (!j->is_number_unsigned() || j->get<uint64_t>() > max)
+      return formatError(where_ + " field '" + key + "' must be an integer in [0, " +
+                         std::to_string(max) + "]");
+    out = j->get<uint64_t>();
+    return Status::ok();
+  }
+  Status number(const char* key, double& out) const {
+    const ordered_json* j = find(key);
+    if (!j) return missing(key);
+    if (!j->is_number() || !std::isfinite(j->get<double>()))
+      return formatError(where_ + " field '" + key + "' must be a finite number");
+    out = j->get<double>();
+    return Status::ok();
+  }
+  Status string(const char* key, std::string& out) const {
+    const ordered_json* j = find(key);
+    if (!j) return missing(key);
+    if (!j->is_string()) return formatError(where_ + " field '" + key + "' must be a string");
+    out = j->get<std::string>();
+    return Status::ok();
+  }
+  Status object(const char* key, const ordered_json*& out) const {
+    out = find(key);
+    if (!out) return missing(key);
+    if (!out->is_object()) return formatError(where_ + " field '" + key + "' must be an object");
+    return Status::ok();
+  }
+  Status array(const char* key, const ordered_json*& out) const {
+    out = find(key);
+    if (!out) return missing(key);
+    if (!out->is_array()) return formatError(where_ + " field '" + key + "' must be an array");
+    return Status::ok();
+  }
+
+ private:
+  Status missing(const char* key) const {
+    return formatError(where_ + " lacks the field '" + key + "'");
+  }
+  const ordered_json& obj_;
+  std::string where_;
+};
+
+// `truncated` tells a file too short for its table (reported before the checksum, as such) from
+// other table errors (reported after it: they are usually corruption).
+Status parseArrayTable(const ordered_json& table, std::size_t dataLimit, std::vector<InArray>& out,
+                       bool& truncated) {
+  uint64_t expectedOffset = 0;
+  for (const ordered_json& e : table) {
+    if (!e.is_object()) return formatError("an entry of the array table is not an object");
+    InArray a;
+    BODYFIT_RETURN_IF_ERROR(Header(e, "array entry").string("name", a.name));
+    const Header h(e, "array '" + a.name + "'");
+    std::string dtype;
+    BODYFIT_RETURN_IF_ERROR(h.string("dtype", dtype));
+    bool known = false;
+    for (const DtypeInfo& i : kDtypes)
+      if (dtype == i.name) a.dtype = i.dtype, known = true;
+    if (!known) return formatError("array '" + a.name + "' has unknown dtype '" + dtype + "'");
+    const ordered_json* shape = nullptr;
+    BODYFIT_RETURN_IF_ERROR(h.array("shape", shape));
+    if (shape->empty() || shape->size() > 4)
+      return formatError("array '" + a.name + "' must have 1 to 4 dimensions");
+    // Element count, bounded by what the data section can hold: no overflow, no huge allocation.
+    const uint64_t limit = dataLimit / info(a.dtype).size;
+    a.count = 1;
+    for (const ordered_json& d : *shape) {
+      if (!d.is_number_unsigned())
+        return formatError("array '" + a.name + "' shape must hold non-negative integers");
+      const uint64_t n = d.get<uint64_t>();
+      a.shape.push_back(n);
+      if (n != 0 && a.count > limit / n)
+        return truncated = true,
+               formatError("array '" + a.name + "' of shape " + shapeText(a.shape) +
+                           " is larger than the file (truncated?)");
+      a.count *= n;
+    }
+    BODYFIT_RETURN_IF_ERROR(h.count("offset", a.offset, std::numeric_limits<uint64_t>::max()));
+    BODYFIT_RETURN_IF_ERROR(h.count("bytes", a.bytes, std::numeric_limits<uint64_t>::max()));
+    if (a.bytes != a.count * info(a.dtype).size)
+      return formatError("array '" + a.name + "': " + std::to_string(a.bytes) +
+                         " bytes disagree with its shape " + shapeText(a.shape) + " of " + dtype);
+    if (a.offset != expectedOffset)
+      return formatError("array '" + a.name + "' at offset " + std::to_string(a.offset) +
+                         ", expected " + std::to_string(expectedOffset));
+    for (const InArray& b : out)
+      if (b.name == a.name) return formatError("array '" + a.name + "' listed twice");
+    expectedOffset = align4(a.offset + a.bytes);
+    if (expectedOffset > dataLimit)
+      return truncated = true,
+             formatError("truncated: array '" + a.name + "' ends at data offset " +
+                         std::to_string(a.offset + a.bytes) + " of " + std::to_string(dataLimit));
+    out.push_back(std::move(a));
+  }
+  return Status::ok();
+}
+
+// Expected dtype and shape of every known array, given V, T, K, M and the basis dtype.
+struct Expected {
+  const char* name;
+  Dtype dtype;
+  std::vector<uint64_t> shape;
+};
+
+template <typename T>
+std::vector<T> readAs(const uint8_t* base, const InArray& a) {
+  std::vector<T> v(static_cast<std::size_t>(a.count));
+  if (a.count) std::memcpy(v.data(), base + a.offset, static_cast<std::size_t>(a.bytes));
+  return v;
+}
+
+template <typename T>
+Status checkFinite(const std::vector<T>& v, const std::string& name) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      return formatError("array '" + name + "' holds a non-finite value (NaN or inf) at element " +
+                         std::to_string(i));
+  return Status::ok();
+}
+
+}  // namespace
+
+std::vector<uint8_t> ShapeModel::toBytes() const {
+  const Parts& p = parts_;
+  const uint64_t v = p.vertexCount, t = p.faces.size() / 3, k = components(),
+                 m = measurementCount();
+  ordered_json h;
+  h["format"] = kFormatName;
+  h["units"] = "mm";
+  h["template"] = {{"vertices", v}, {"triangles", t}};
+  h["components"] = k;
+  h["training_bodies"] = p.trainingBodies;
+  h["density_kg_m3"] = p.densityKgPerM3;
+  h["explained_variance"] =
+      std::vector<double>(p.explainedVariance.data(), p.explainedVariance.data() + k);
+  h["measurement_names"] = measurementNames();
+  h["definitions"] = ordered_json::parse(p.definitions.toJson(), nullptr, false);
+  h["regression"] = {{"ridge_lambda", p.ridgeLambda}, {"standardised", true}};
+  h["test_split"] = {{"indices", p.testIndices}, {"ids", p.testIds}};
+  h["provenance"] = ordered_json::parse(p.provenanceJson, nullptr, false);
+
+  std::vector<OutArray> arrays;
+  arrays.push_back(makeArray("faces", Dtype::kU32, {t, 3}, p.faces));
+  std::vector<float> mean(p.mean.data(), p.mean.data() + p.mean.size());
+  arrays.push_back(makeArray("mean", Dtype::kF32, {v, 3}, mean));
+  if (p.basisStorage == BasisStorage::kInt16) {
+    arrays.push_back(makeArray("basis", Dtype::kI16, {k, 3 * v}, basisQuantised_));
+    arrays.push_back(makeArray("basis_scale", Dtype::kF32, {k}, basisScale_));
+  } else {
+    const Eigen::MatrixXf basis = p.basis.cast<float>();  // column-major: direction k contiguous
+    arrays.push_back(makeArray("basis", Dtype::kF32, {k, 3 * v},
+                               std::vector<float>(basis.data(), basis.data() + basis.size())));
+  }
+  arrays.push_back(makeArray("variances", Dtype::kF64, {k},
+                             std::vector<double>(p.variances.data(), p.variances.data() + k)));
+  arrays.push_back(makeArray("joint_mean", Dtype::kF64, {k + m},
+                             std::vector<double>(p.jointMean.data(), p.jointMean.data() + k + m)));
+  arrays.push_back(
+      makeArray("joint_covariance", Dtype::kF64, {k + m, k + m}, rowMajor(p.jointCovariance)));
+  arrays.push_back(makeArray("regression", Dtype::kF64, {k, m + 1}, rowMajor(p.regression)));
+
+  ordered_json table = ordered_json::array();
+  std::size_t offset = 0;
+  for (const OutArray& a : arrays) {
+    table.push_back({{"name", a.name},
+                     {"dtype", info(a.dtype).name},
+                     {"shape", a.shape},
+                     {"offset", offset},
+                     {"bytes", a.bytes.size()}});
+    offset = align4(offset + a.bytes.size());
+  }
+  h["arrays"] = table;
+  const std::string text = dumpSafe(h);
+
+  io::ByteWriter w;
+  w.putBytes(kMagic, sizeof kMagic);
+  w.put(kShapeModelVersion);
+  w.put(static_cast<uint32_t>(text.size()));
+  w.putBytes(text.data(), text.size());
+  w.alignTo4();
+  for (const OutArray& a : arrays) {
+    w.putArray(a.bytes);
+    w.alignTo4();
+  }
+  w.put(fnv1a32(w.bytes().data(), w.size()));
+  return std::move(w.bytes());
+}
+
+Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) {
+  if (data == nullptr || size < kPrefixBytes + 4)
+    return formatError("truncated (" + std::to_string(size) + " bytes, not even a file header)");
+  if (std::memcmp(data, kMagic, sizeof kMagic) != 0)
+    return formatError("wrong magic (not a bodyfit shape model file)");
+  uint32_t version = 0, headerBytes = 0;
+  std::memcpy(&version, data + 8, 4);
+  std::memcpy(&headerBytes, data + 12, 4);
+  if (version != kShapeModelVersion)
+    return Status(ErrorCode::kModelVersion, "shape model: format version " +
+                                                std::to_string(version) + ", this build reads " +
+                                                std::to_string(kShapeModelVersion));
+  const std::size_t body = size - 4;  // everything before the checksum
+  if (headerBytes > body - kPrefixBytes)
+    return formatError("truncated: the header needs " + std::to_string(headerBytes) +
+                       " bytes, the file has " + std::to_string(body - kPrefixBytes));
+  const std::size_t dataStart = align4(kPrefixBytes + headerBytes);
+  if (dataStart > body) return formatError("truncated after the header");
+  // The header and its array table are parsed before the checksum is checked, so that a short
+  // file is reported as truncated; any other header error waits for the checksum, because a
+  // flipped byte is best reported as corruption.
+  const std::string text(reinterpret_cast<const char*>(data + kPrefixBytes), headerBytes);
+  Status headerStatus;
+  ordered_json header;
+  std::vector<InArray> arrays;
+  bool truncated = false;
+  if (jsonDepth(text) > kMaxHeaderDepth) {
+    headerStatus = formatError("header JSON nests too deep");
+  } else {
+    header = ordered_json::parse(text, nullptr, /*allow_exceptions=*/false);
+    const ordered_json* table = nullptr;
+    if (header.is_discarded() || !header.is_object())
+      headerStatus = formatError("header is not a JSON object");
+    else if (Status s = Header(header).array("arrays", table); !s.isOk())
+      headerStatus = s;
+    else
+      headerStatus = parseArrayTable(*table, body - dataStart, arrays, truncated);
+  }
+  if (truncated) return headerStatus;
+  if (headerStatus.isOk()) {
+    std::size_t dataEnd = 0;
+    for (const InArray& a : arrays) dataEnd = align4(static_cast<std::size_t>(a.offset + a.bytes));
+    if (dataStart + dataEnd < body)
+      return formatError(std::to_string(body - dataStart - dataEnd) +
+                         " unexpected bytes after the arrays");
+  }
+  uint32_t stored = 0;
+  std::memcpy(&stored, data + body, 4);
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+  // The fuzz build skips this so mutated inputs reach the checks below (tests/fuzz/run_fuzz.sh).
+  if (stored != fnv1a32(data, body)) return formatError("checksum mismatch (corrupt bytes)");
+#else
+  (void)stored;
+#endif
+  BODYFIT_RETURN_IF_ERROR(headerStatus);
+  const Header h(header);
+
+  std::string format, units;
+  BODYFIT_RETURN_IF_ERROR(h.string("format", format));
+  if (format != kFormatName) return formatError("header format is '" + format + "'");
+  BODYFIT_RETURN_IF_ERROR(h.string("units", units));
+  if (units != "mm") return formatError("units are '" + units + "', this build reads mm");
+  const ordered_json* tmpl = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("template", tmpl));
+  uint64_t v = 0, t = 0, k = 0, n = 0;
+  BODYFIT_RETURN_IF_ERROR(Header(*tmpl, "template").count("vertices", v));
+  BODYFIT_RETURN_IF_ERROR(Header(*tmpl, "template").count("triangles", t));
+  BODYFIT_RETURN_IF_ERROR(h.count("components", k));
+  BODYFIT_RETURN_IF_ERROR(h.count("training_bodies", n, std::numeric_limits<uint32_t>::max()));
+  Parts p;
+  p.vertexCount = static_cast<uint32_t>(v);
+  p.trainingBodies = static_cast<uint32_t>(n);
+  BODYFIT_RETURN_IF_ERROR(h.number("density_kg_m3", p.densityKgPerM3));
+
+  const ordered_json* names = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.array("measurement_names", names));
+  std::vector<std::string> measurementNames;
+  for (const ordered_json& name : *names) {
+    if (!name.is_string()) return formatError("measurement_names must hold strings");
+    measurementNames.push_back(name.get<std::string>());
+  }
+  const uint64_t m = measurementNames.size();
+
+  const ordered_json* explained = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.array("explained_variance", explained));
+  if (explained->size() != k)
+    return formatError("explained_variance has " + std::to_string(explained->size()) +
+                       " entries for K = " + std::to_string(k) + " components");
+  p.explainedVariance.resize(static_cast<Eigen::Index>(k));
+  for (std::size_t i = 0; i < k; ++i) {
+    const ordered_json& e = (*explained)[i];
+    if (!e.is_number() || !std::isfinite(e.get<double>()))
+      return formatError("explained_variance must hold finite numbers");
+    p.explainedVariance[static_cast<Eigen::Index>(i)] = e.get<double>();
+  }
+
+  const ordered_json* regression = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("regression", regression));
+  BODYFIT_RETURN_IF_ERROR(Header(*regression, "regression").number("ridge_lambda", p.ridgeLambda));
+
+  const ordered_json *split = nullptr, *indices = nullptr, *ids = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("test_split", split));
+  BODYFIT_RETURN_IF_ERROR(Header(*split, "test_split").array("indices", indices));
+  BODYFIT_RETURN_IF_ERROR(Header(*split, "test_split").array("ids", ids));
+  for (const ordered_json& i : *indices) {
+    if (!i.is_number_unsigned() || i.get<uint64_t>() > std::numeric_limits<uint32_t>::max())
+      return formatError("test_split.indices must hold body indices");
+    p.testIndices.push_back(i.get<uint32_t>());
+  }
+  for (const ordered_json& i : *ids) {
+    if (!i.is_string()) return formatError("test_split.ids must hold strings");
+    p.testIds.push_back(i.get<std::string>());
+  }
+
+  const ordered_json* provenance = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("provenance", provenance));
+  p.provenanceJson = dumpSafe(*provenance);
+
+  // Every array present, of the dtype and shape V, T, K, M imply; values finite.
+  const InArray* basisEntry = nullptr;
+  for (const InArray& a : arrays)
+    if (a.name == "basis") basisEntry = &a;
+  if (!basisEntry) return formatError("array 'basis' is missing");
+  if (basisEntry->dtype != Dtype::kF32 && basisEntry->dtype != Dtype::kI16)
+    return formatError("array 'basis' has dtype " + std::string(info(basisEntry->dtype).name) +
+                       ", expected f32 or i16");
+  const bool quantised = basisEntry->dtype == Dtype::kI16;
+  std::vector<Expected> expected = {
+      {"faces", Dtype::kU32, {t, 3}},           {"mean", Dtype::kF32, {v, 3}},
+      {"basis", basisEntry->dtype, {k, 3 * v}}, {"variances", Dtype::kF64, {k}},
+      {"joint_mean", Dtype::kF64, {k + m}},     {"joint_covariance", Dtype::kF64, {k + m, k + m}},
+      {"regression", Dtype::kF64, {k, m + 1}},
+  };
+  if (quantised) expected.insert(expected.begin() + 3, {"basis_scale", Dtype::kF32, {k}});
+  for (const InArray& a : arrays) {
+    bool knownName = false;
+    for (const Expected& e : expected) knownName |= a.name == e.name;
+    if (!knownName) return formatError("unknown array '" + a.name + "'");
+  }
+  const uint8_t* base = data + dataStart;
+  auto entry = [&](const Expected& e) -> const InArray* {
+    for (const InArray& a : arrays)
+      if (a.name == e.name) return &a;
+    return nullptr;
+  };
+  for (const Expected& e : expected) {
+    const InArray* a = entry(e);
+    if (!a) return formatError("array '" + std::string(e.name) + "' is missing");
+    if (a->dtype != e.dtype)
+      return formatError("array '" + a->name + "' has dtype " + info(a->dtype).name +
+                         ", expected " + info(e.dtype).name);
+    if (a->shape != e.shape)
+      return formatError("array '" + a->name + "' has shape " + shapeText(a->shape) +
+                         ", expected " + shapeText(e.shape) + " (V = " + std::to_string(v) +
+                         ", T = " + std::to_string(t) + ", K = " + std::to_string(k) +
+                         ", M = " + std::to_string(m) + ")");
+  }
+
+  // The definitions: checked against V before parsing, so hostile vertex counts in them cannot
+  // make the parser allocate more than the file could describe.
+  const ordered_json* definitions = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("definitions", definitions));
+  uint64_t definitionVertices = 0;
+  BODYFIT_RETURN_IF_ERROR(
+      Header(*definitions, "definitions").count("vertex_count", definitionVertices));
+  if (definitionVertices != v)
+    return formatError("the measurement definitions are for " + std::to_string(definitionVertices) +
+                       " vertices, the template has " + std::to_string(v));
+
+  auto f64Matrix = [&](const char* name, uint64_t rows, uint64_t cols,
+                       Eigen::MatrixXd& out) -> Status {
+    const std::vector<double> values = readAs<double>(base, *entry({name, Dtype::kF64, {}}));
+    BODYFIT_RETURN_IF_ERROR(checkFinite(values, name));
+    out.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+    for (uint64_t r = 0; r < rows; ++r)
+      for (uint64_t c = 0; c < cols; ++c)
+        out(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = values[r * cols + c];
+    return Status::ok();
+  };
+  ShapeModel model;
+  p.faces = readAs<uint32_t>(base, *entry({"faces", Dtype::kU32, {}}));
+  for (std::size_t i = 0; i < p.faces.size(); ++i)
+    if (p.faces[i] >= v)
+      return formatError("array 'faces' has vertex index " + std::to_string(p.faces[i]) +
+                         " at element " + std::to_string(i) +
+                         ", not below V = " + std::to_string(v));
+  const std::vector<float> mean = readAs<float>(base, *entry({"mean", Dtype::kF32, {}}));
+  BODYFIT_RETURN_IF_ERROR(checkFinite(mean, "mean"));
+  p.mean = Eigen::Map<const Eigen::VectorXf>(mean.data(), static_cast<Eigen::Index>(mean.size()))
+               .cast<double>();
+  if (quantised) {
+    model.basisQuantised_ = readAs<int16_t>(base, *basisEntry);
+    model.basisScale_ = readAs<float>(base, *entry({"basis_scale", Dtype::kF32, {}}));
+    BODYFIT_RETURN_IF_ERROR(checkFinite(model.basisScale_, "basis_scale"));
+    for (float s : model.basisScale_)
+      if (!(s > 0)) return formatError("array 'basis_scale' must be positive");
+    p.basisStorage = BasisStorage::kInt16;
+  } else {
+    const std::vector<float> basis = readAs<float>(base, *basisEntry);
+    BODYFIT_RETURN_IF_ERROR(checkFinite(basis, "basis"));
+    p.basis = Eigen::Map<const Eigen::MatrixXf>(basis.data(), static_cast<Eigen::Index>(3 * v),
+                                                static_cast<Eigen::Index>(k))
+                  .cast<double>();
+    p.basisStorage = BasisStorage::kFloat32;
+  }
+  Eigen::MatrixXd variances, jointMean;
+  BODYFIT_RETURN_IF_ERROR(f64Matrix("variances", k, 1, variances));
+  BODYFIT_RETURN_IF_ERROR(f64Matrix("joint_mean", k + m, 1, jointMean));
+  BODYFIT_RETURN_IF_ERROR(f64Matrix("joint_covariance", k + m, k + m, p.jointCovariance));
+  BODYFIT_RETURN_IF_ERROR(f64Matrix("regression", k, m + 1, p.regression));
+  p.variances = variances.col(0);
+  p.jointMean = jointMean.col(0);
+
+  auto set = MeasurementSet::fromJson(dumpSafe(*definitions));
+  if (!set.isOk()) return Status(set.status().code(), "shape model: " + set.status().message());
+  p.definitions = std::move(set).value();
+  if (measurementNames != [&] {
+        std::vector<std::string> defined;
+        for (const MeasurementDefinition& d : p.definitions.measurements) defined.push_back(d.name);
+        return defined;
+      }())
+    return formatError("measurement_names disagree with the definitions");
+
+  model.parts_ = std::move(p);
+  if (quantised) model.dequantiseBasis();
+  if (std::string why = inconsistency(model.parts_); !why.empty()) return formatError(why);
+  return model;
+}
+
+}  // namespace bodyfit

@@ -1,0 +1,172 @@
+// ShapeModel: consistency checks, basis storage (float32 or per-column int16) and the linear maps
+// of METHOD.md §2 (reconstruct, project, regress). The file format is in model_file.cpp.
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "bodyfit/model.h"
+
+namespace bodyfit {
+namespace {
+
+using ordered_json = nlohmann::ordered_json;
+
+// int16 levels per sign: symmetric, so −max and +max quantise alike.
+constexpr double kQuantLevels = 32767.0;
+
+bool allFinite(const Eigen::MatrixXd& m) { return m.allFinite(); }
+
+std::string sizeText(Eigen::Index got, Eigen::Index want) {
+  return std::to_string(got) + " (expected " + std::to_string(want) + ")";
+}
+
+}  // namespace
+
+std::string ShapeModel::inconsistency(const Parts& p) {
+  const Eigen::Index v3 = 3 * static_cast<Eigen::Index>(p.vertexCount);
+  const Eigen::Index k = p.basis.cols();
+  const Eigen::Index m = static_cast<Eigen::Index>(p.definitions.measurements.size());
+  if (p.vertexCount < 3) return "fewer than 3 vertices";
+  if (p.faces.size() < 3 || p.faces.size() % 3) return "faces must be 3 indices per triangle";
+  for (std::size_t i = 0; i < p.faces.size(); ++i)
+    if (p.faces[i] >= p.vertexCount)
+      return "face index " + std::to_string(p.faces[i]) + " at " + std::to_string(i) +
+             " is not below the vertex count " + std::to_string(p.vertexCount);
+  if (p.definitions.vertexCount != p.vertexCount)
+    return "the measurement definitions are for " + std::to_string(p.definitions.vertexCount) +
+           " vertices, the model has " + std::to_string(p.vertexCount);
+  if (m < 1) return "no measurement definitions";
+  if (p.mean.size() != v3) return "mean has size " + sizeText(p.mean.size(), v3);
+  if (!p.mean.allFinite()) return "mean holds a non-finite value";
+  if (k < 1) return "no components";
+  if (p.basis.rows() != v3) return "basis has " + sizeText(p.basis.rows(), v3) + " rows";
+  if (!allFinite(p.basis)) return "basis holds a non-finite value";
+  for (Eigen::Index c = 0; c < k; ++c)
+    if (p.basis.col(c).cwiseAbs().maxCoeff() == 0)
+      return "basis column " + std::to_string(c) + " is zero";
+  if (p.variances.size() != k) return "variances has size " + sizeText(p.variances.size(), k);
+  if (!p.variances.allFinite() || (p.variances.array() < 0).any())
+    return "variances must be finite and non-negative";
+  if (p.explainedVariance.size() != k)
+    return "explained variance has size " + sizeText(p.explainedVariance.size(), k);
+  if (!p.explainedVariance.allFinite() || (p.explainedVariance.array() < 0).any() ||
+      (p.explainedVariance.array() > 1 + 1e-9).any())
+    return "explained variance fractions must lie in [0, 1]";
+  if (p.jointMean.size() != k + m)
+    return "joint mean has size " + sizeText(p.jointMean.size(), k + m);
+  if (!p.jointMean.allFinite()) return "joint mean holds a non-finite value";
+  if (p.jointCovariance.rows() != k + m || p.jointCovariance.cols() != k + m)
+    return "joint covariance is " + std::to_string(p.jointCovariance.rows()) + "×" +
+           std::to_string(p.jointCovariance.cols()) + " (expected " + std::to_string(k + m) +
+           " square)";
+  if (!allFinite(p.jointCovariance) || (p.jointCovariance.diagonal().array() < 0).any())
+    return "joint covariance must be finite with a non-negative diagonal";
+  if (p.regression.rows() != k || p.regression.cols() != m + 1)
+    return "regression is " + std::to_string(p.regression.rows()) + "×" +
+           std::to_string(p.regression.cols()) + " (expected " + std::to_string(k) + "×" +
+           std::to_string(m + 1) + ")";
+  if (!allFinite(p.regression)) return "regression holds a non-finite value";
+  if (!(std::isfinite(p.ridgeLambda) && p.ridgeLambda >= 0)) return "ridge λ must be ≥ 0";
+  if (!(std::isfinite(p.densityKgPerM3) && p.densityKgPerM3 > 0)) return "density must be positive";
+  if (static_cast<Eigen::Index>(p.trainingBodies) < k + 2)
+    return "training bodies (" + std::to_string(p.trainingBodies) + ") fewer than K + 2";
+  if (p.testIndices.size() != p.testIds.size()) return "test split indices and ids differ in count";
+  return "";
+}
+
+Result<ShapeModel> ShapeModel::fromParts(Parts parts) {
+  const auto provenance = ordered_json::parse(parts.provenanceJson, nullptr, false);
+  if (provenance.is_discarded() || !provenance.is_object())
+    return Status(ErrorCode::kInvalidArgument, "shape model: provenance must be a JSON object");
+  parts.provenanceJson = provenance.dump(-1, ' ', false, ordered_json::error_handler_t::replace);
+  if (std::string why = inconsistency(parts); !why.empty())
+    return Status(ErrorCode::kInvalidArgument, "shape model: " + why);
+
+  ShapeModel model;
+  model.parts_ = std::move(parts);
+  Parts& p = model.parts_;
+  // Hold exactly what the file holds, so a trained model and its loaded file agree to the bit.
+  p.mean = p.mean.cast<float>().cast<double>();
+  if (p.basisStorage == BasisStorage::kInt16) {
+    const Eigen::Index rows = p.basis.rows(), k = p.basis.cols();
+    model.basisQuantised_.resize(static_cast<std::size_t>(rows * k));
+    model.basisScale_.resize(static_cast<std::size_t>(k));
+    for (Eigen::Index c = 0; c < k; ++c) {
+      const float scale = static_cast<float>(p.basis.col(c).cwiseAbs().maxCoeff() / kQuantLevels);
+      model.basisScale_[c] = scale;
+      for (Eigen::Index r = 0; r < rows; ++r) {
+        const double q = std::clamp(std::round(p.basis(r, c) / static_cast<double>(scale)),
+                                    -kQuantLevels, kQuantLevels);
+        model.basisQuantised_[static_cast<std::size_t>(c * rows + r)] = static_cast<int16_t>(q);
+      }
+    }
+    model.dequantiseBasis();
+  } else {
+    p.basis = p.basis.cast<float>().cast<double>();
+  }
+  return model;
+}
+
+void ShapeModel::dequantiseBasis() {
+  const Eigen::Index rows = 3 * static_cast<Eigen::Index>(parts_.vertexCount);
+  const Eigen::Index k = static_cast<Eigen::Index>(basisScale_.size());
+  parts_.basis.resize(rows, k);
+  for (Eigen::Index c = 0; c < k; ++c)
+    for (Eigen::Index r = 0; r < rows; ++r)
+      parts_.basis(r, c) =
+          static_cast<double>(basisQuantised_[static_cast<std::size_t>(c * rows + r)]) *
+          static_cast<double>(basisScale_[c]);
+}
+
+std::vector<std::string> ShapeModel::measurementNames() const {
+  std::vector<std::string> names;
+  for (const MeasurementDefinition& d : parts_.definitions.measurements) names.push_back(d.name);
+  return names;
+}
+
+int ShapeModel::measurementIndex(const std::string& name) const {
+  const auto& defs = parts_.definitions.measurements;
+  for (std::size_t i = 0; i < defs.size(); ++i)
+    if (defs[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+Mesh ShapeModel::meanMesh() const {
+  Mesh mesh;
+  mesh.positions.resize(static_cast<std::size_t>(parts_.mean.size()));
+  for (Eigen::Index i = 0; i < parts_.mean.size(); ++i)
+    mesh.positions[static_cast<std::size_t>(i)] = static_cast<float>(parts_.mean[i]);
+  mesh.indices = parts_.faces;
+  return mesh;
+}
+
+Mesh ShapeModel::reconstruct(const Eigen::VectorXd& weights) const {
+  assert(weights.size() == static_cast<Eigen::Index>(components()));
+  const Eigen::Index k = std::min<Eigen::Index>(weights.size(), parts_.basis.cols());
+  const Eigen::VectorXd x = parts_.mean + parts_.basis.leftCols(k) * weights.head(k);
+  Mesh mesh;
+  mesh.positions.resize(static_cast<std::size_t>(x.size()));
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    mesh.positions[static_cast<std::size_t>(i)] = static_cast<float>(x[i]);
+  mesh.indices = parts_.faces;
+  return mesh;
+}
+
+Eigen::VectorXd ShapeModel::project(const Mesh& body) const {
+  assert(body.positions.size() == static_cast<std::size_t>(parts_.mean.size()));
+  if (body.positions.size() != static_cast<std::size_t>(parts_.mean.size()))
+    return Eigen::VectorXd::Zero(parts_.basis.cols());
+  const Eigen::VectorXd x =
+      Eigen::Map<const Eigen::VectorXf>(body.positions.data(), parts_.mean.size()).cast<double>();
+  return parts_.basis.transpose() * (x - parts_.mean);
+}
+
+Eigen::VectorXd ShapeModel::regress(const Eigen::VectorXd& measurements) const {
+  const Eigen::Index m = static_cast<Eigen::Index>(measurementCount());
+  assert(measurements.size() == m);
+  if (measurements.size() != m) return Eigen::VectorXd::Zero(parts_.basis.cols());
+  return parts_.regression.leftCols(m) * measurements + parts_.regression.col(m);
+}
+
+}  // namespace bodyfit
