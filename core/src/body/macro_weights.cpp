@@ -34,106 +34,77 @@ AgeFactors ageFactors(double a) {
   return {0.0, 0.0, 1 - old, old};
 }
 
+// Every macro token's value: the token vocabulary of MakeHuman's target file names
+// (target-category-data.json), computed once per call.
+Result<std::map<std::string, double>> macroTokens(const std::map<std::string, double>& sliders) {
+  auto get = [&](const char* name) {
+    auto it = sliders.find(name);
+    return it == sliders.end() ? std::nan("") : it->second;
+  };
+  const double g = get("gender");
+  const double african = get("african"), asian = get("asian"), caucasian = get("caucasian");
+  const double raceSum = african + asian + caucasian;
+  if (!(raceSum > 0))
+    return Status(ErrorCode::kInvalidArgument,
+                  "at least one of african, asian, caucasian must be > 0");
+  const AgeFactors age = ageFactors(get("age"));
+  std::map<std::string, double> tokens = {{"male", g},
+                                          {"female", 1 - g},
+                                          {"baby", age.baby},
+                                          {"child", age.child},
+                                          {"young", age.young},
+                                          {"old", age.old},
+                                          {"african", african / raceSum},
+                                          {"asian", asian / raceSum},
+                                          {"caucasian", caucasian / raceSum}};
+  // "<min|average|max><suffix>" for the three-level sliders; proportions use their own words.
+  const struct {
+    const char* slider;
+    const char* min;
+    const char* average;
+    const char* max;
+  } levels[] = {{"muscle", "minmuscle", "averagemuscle", "maxmuscle"},
+                {"weight", "minweight", "averageweight", "maxweight"},
+                {"height", "minheight", "averageheight", "maxheight"},
+                {"breastsize", "mincup", "averagecup", "maxcup"},
+                {"breastfirmness", "minfirmness", "averagefirmness", "maxfirmness"},
+                {"proportions", "uncommonproportions", "regularproportions", "idealproportions"}};
+  for (const auto& l : levels) {
+    const Triple t = minAverageMax(get(l.slider));
+    tokens[l.min] = t.min;
+    tokens[l.average] = t.average;
+    tokens[l.max] = t.max;
+  }
+  for (const auto& [name, value] : tokens)
+    if (!std::isfinite(value))
+      return Status(ErrorCode::kInvalidArgument, "macro sliders missing for factor '" + name + "'");
+  return tokens;
+}
+
 }  // namespace
 
 Result<std::vector<double>> evaluateFactors(const std::vector<std::string>& factors,
                                             const std::map<std::string, double>& sliders) {
-  auto slider = [&](const std::string& name, double& out) {
-    auto it = sliders.find(name);
-    if (it == sliders.end()) return false;
-    out = it->second;
-    return true;
-  };
-  double g = 0, a = 0, af = 0, as = 0, ca = 0;
-  const bool haveMacros = slider("gender", g) && slider("age", a) && slider("african", af) &&
-                          slider("asian", as) && slider("caucasian", ca);
-  const double raceSum = af + as + ca;
-
+  std::map<std::string, double> tokens;
   std::vector<double> values;
   values.reserve(factors.size());
   for (const std::string& f : factors) {
     const std::size_t colon = f.rfind(':');
-    if (colon != std::string::npos) {  // one side of a simple modifier
-      double v = 0;
+    if (colon != std::string::npos) {  // one side of a simple modifier: max(0, ±v)
       const std::string side = f.substr(colon + 1);
-      if (!slider(f.substr(0, colon), v) || (side != "incr" && side != "decr"))
+      auto it = sliders.find(f.substr(0, colon));
+      if (it == sliders.end() || (side != "incr" && side != "decr"))
         return Status(ErrorCode::kInvalidArgument, "unknown modifier factor '" + f + "'");
-      values.push_back(side == "incr" ? std::max(0.0, v) : std::max(0.0, -v));
+      values.push_back(std::max(0.0, side == "incr" ? it->second : -it->second));
       continue;
     }
-    if (!haveMacros)
-      return Status(ErrorCode::kInvalidArgument, "macro sliders missing for factor '" + f + "'");
-    if (f == "male") {
-      values.push_back(g);
-      continue;
+    if (tokens.empty()) {
+      BODYFIT_ASSIGN_OR_RETURN(tokens, macroTokens(sliders));
     }
-    if (f == "female") {
-      values.push_back(1 - g);
-      continue;
-    }
-    const AgeFactors age = ageFactors(a);
-    if (f == "baby") {
-      values.push_back(age.baby);
-      continue;
-    }
-    if (f == "child") {
-      values.push_back(age.child);
-      continue;
-    }
-    if (f == "young") {
-      values.push_back(age.young);
-      continue;
-    }
-    if (f == "old") {
-      values.push_back(age.old);
-      continue;
-    }
-    if (f == "african" || f == "asian" || f == "caucasian") {
-      if (!(raceSum > 0))
-        return Status(ErrorCode::kInvalidArgument,
-                      "at least one of african, asian, caucasian must be > 0");
-      values.push_back((f == "african" ? af : f == "asian" ? as : ca) / raceSum);
-      continue;
-    }
-    // "<min|average|max><suffix>", suffix naming the slider; proportions use their own words.
-    struct Family {
-      const char* suffix;
-      const char* slider;
-    };
-    static const Family kFamilies[] = {{"muscle", "muscle"},
-                                       {"weight", "weight"},
-                                       {"height", "height"},
-                                       {"cup", "breastsize"},
-                                       {"firmness", "breastfirmness"}};
-    bool found = false;
-    for (const Family& fam : kFamilies) {
-      const std::string suffix = fam.suffix;
-      if (f.size() <= suffix.size() || f.compare(f.size() - suffix.size(), suffix.size(), suffix))
-        continue;
-      const std::string level = f.substr(0, f.size() - suffix.size());
-      double x = 0;
-      if (!slider(fam.slider, x)) break;
-      const Triple t = minAverageMax(x);
-      if (level == "min")
-        values.push_back(t.min), found = true;
-      else if (level == "average")
-        values.push_back(t.average), found = true;
-      else if (level == "max")
-        values.push_back(t.max), found = true;
-      break;
-    }
-    if (!found) {
-      double x = 0;
-      if ((f == "uncommonproportions" || f == "regularproportions" || f == "idealproportions") &&
-          slider("proportions", x)) {
-        const Triple t = minAverageMax(x);
-        values.push_back(f == "uncommonproportions"  ? t.min
-                         : f == "regularproportions" ? t.average
-                                                     : t.max);
-        found = true;
-      }
-    }
-    if (!found) return Status(ErrorCode::kInvalidArgument, "unknown factor '" + f + "'");
+    auto it = tokens.find(f);
+    if (it == tokens.end())
+      return Status(ErrorCode::kInvalidArgument, "unknown factor '" + f + "'");
+    values.push_back(it->second);
   }
   return values;
 }
