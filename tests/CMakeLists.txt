@@ -15,6 +15,7 @@ add_executable(bodyfit_tests
   core/convex_hull_test.cpp
   core/ansur_stats_test.cpp
   core/measure_test.cpp
+  core/body_jacobian_test.cpp
   core/model_test.cpp
   core/model_fuzz_corpus_test.cpp
 )

@@ -4,8 +4,8 @@
 // Predicates" (DCG 18(3), 1997): a floating-point filter, then an exact sum of error-free
 // products, then, for inputs whose products would overflow or underflow, an exact fixed-point sum.
 //
-// METHOD.md §3 records why this is exact: the first Graham scan of this project had a faulty
-// to-left test, and a hull on a toleranced test can be non-convex or drop extreme points.
+// Why exact rather than toleranced (METHOD.md §3): the first Graham scan of this project had a
+// faulty to-left test, and a hull on an inconsistent test can be non-convex or lose extreme points.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -195,7 +195,10 @@ int orient2d(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Ve
   const double bound = kFilterBound * (std::fabs(left) + std::fabs(right)) + kUnderflowSlack;
   if (std::fabs(det) > bound) return sign(det);
   const Products products(a, b, c);
-  return expansionIsExact(a, b, c) ? orientExpansion(products) : orientFixedPoint(products);
+  if (expansionIsExact(a, b, c)) return orientExpansion(products);
+  // Infinities and NaN are outside the contract; 0 rather than undefined integer conversions.
+  if (!a.allFinite() || !b.allFinite() || !c.allFinite()) return 0;
+  return orientFixedPoint(products);
 }
 
 std::vector<uint32_t> convexHull(const std::vector<Eigen::Vector2d>& points) {
