@@ -15,6 +15,9 @@ add_library(bodyfit_core STATIC
   src/model/shape_model.cpp
   src/model/model_file.cpp
   src/model/train.cpp
+  src/fit/refine.cpp
+  src/fit/refine_lbfgs.cpp
+  src/fit/estimate.cpp
 )
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -1,5 +1,6 @@
 # An independent reference for the girth geometry: CGAL's Polygon_mesh_slicer and convex_hull_2
-# against cutLoops and convexHull on many bodies (TOOLCHAIN.md). Test-only: CGAL (header-only,
+# against cutLoops and convexHull, and against the girths Measurer reports for
+# data/measurements.json, on many bodies (TOOLCHAIN.md). Test-only: CGAL (header-only,
 # with GMP and MPFR) is never linked into the core, the tools or the wasm build. One translation
 # unit, since it takes ~20 s to compile.
 add_executable(bodyfit_cgal_tests
@@ -9,6 +10,8 @@ add_executable(bodyfit_cgal_tests
 target_link_libraries(bodyfit_cgal_tests PRIVATE bodyfit_tools CGAL::CGAL gmp mpfr GTest::gtest_main)
 target_include_directories(bodyfit_cgal_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_SOURCE_DIR}/core/src)
-target_compile_definitions(bodyfit_cgal_tests PRIVATE BODYFIT_BASIS_PATH="${BODYFIT_BASIS}")
+target_compile_definitions(bodyfit_cgal_tests PRIVATE
+  BODYFIT_BASIS_PATH="${BODYFIT_BASIS}"
+  BODYFIT_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
 add_dependencies(bodyfit_cgal_tests body_basis)
 gtest_discover_tests(bodyfit_cgal_tests DISCOVERY_TIMEOUT 60)

@@ -1,8 +1,14 @@
-// An independent reference for the girth geometry: on 51 bodies (the default and 50 random slider
-// settings), every loop of cutLoops + convexHull must match a polyline of CGAL's
-// Polygon_mesh_slicer + CGAL::convex_hull_2 (TOOLCHAIN.md, "An independent reference"). Loops are
-// paired by nearest centroid; their number, hull perimeters and polyline lengths must agree.
-// CGAL lives only in this one translation unit (it takes ~20 s to compile), never in the core.
+// An independent reference for the girth geometry, on 51 bodies (the default and 50 random slider
+// settings; TOOLCHAIN.md, "An independent reference"). CGAL lives only in this one translation unit
+// (it takes ~20 s to compile), never in the core.
+//   LoopsAndHullPerimetersMatchCgal: on planes of our own choosing, every loop of cutLoops +
+//     convexHull must match a polyline of CGAL's Polygon_mesh_slicer + CGAL::convex_hull_2. Loops
+//     are paired by nearest centroid; their number, hull perimeters and polyline lengths must
+//     agree.
+//   MeasurementGirthsMatchCgal: every girth of data/measurements.json, as Measurer reports it, must
+//     match CGAL's hull perimeter of the same body cut by the plane Measurer explains, with the
+//     loop chosen and filtered the way the definition says (see compareGirthsOnBody for what CGAL
+//     cannot reproduce, and which (body, girth) pairs are then left out).
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_slicer.h>
 #include <CGAL/Surface_mesh.h>
@@ -14,12 +20,15 @@
 #include <cstdio>
 #include <iterator>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "bodyfit/halfedge.h"
+#include "bodyfit/measure.h"
 #include "core/basis_fixture.h"
 #include "geometry/plane_cut.h"
+#include "io/file_io.h"
 
 namespace bodyfit {
 namespace {
@@ -40,13 +49,34 @@ struct Worst {
 };
 Worst worst;
 
+// Per girth of the measurement set (indexed like its definitions; empty names for non-girths):
+// bodies measured, bodies compared with CGAL, the largest |ours − CGAL|, and how often the choice
+// mattered: bodies where CGAL cut several loops, and where keep "left" removed CGAL points.
+struct GirthWorst {
+  std::string name, keep;
+  std::size_t bodies = 0, compared = 0, severalLoops = 0, leftRemoved = 0;
+  double difference = 0;
+};
+std::vector<GirthWorst> girthWorst;
+
 class ReportWorst : public ::testing::Environment {
  public:
   void TearDown() override {
-    std::printf(
-        "[ cgal     ] %zu planes, %zu loops: largest |hull perimeter difference| %.3g mm, "
-        "largest |polyline length difference| %.3g mm\n",
-        worst.planes, worst.loops, worst.hull, worst.length);
+    if (worst.planes > 0)
+      std::printf(
+          "[ cgal     ] %zu planes, %zu loops: largest |hull perimeter difference| %.3g mm, "
+          "largest |polyline length difference| %.3g mm\n",
+          worst.planes, worst.loops, worst.hull, worst.length);
+    for (const GirthWorst& g : girthWorst) {
+      if (g.bodies == 0) continue;
+      std::string left;
+      if (g.keep == "left") left = ", x < 0 dropped on " + std::to_string(g.leftRemoved);
+      std::printf(
+          "[ cgal     ] %-24s keep %-5s compared on %2zu of %2zu bodies "
+          "(%2zu with several loops%s): largest |girth − CGAL| %.3g mm\n",
+          g.name.c_str(), g.keep.c_str(), g.compared, g.bodies, g.severalLoops, left.c_str(),
+          g.difference);
+    }
   }
 };
 const auto* const kReport = ::testing::AddGlobalTestEnvironment(new ReportWorst);
@@ -92,27 +122,36 @@ struct Curve {
   bool closed = true;
 };
 
+// Perimeter of CGAL::convex_hull_2 of points on the plane with this normal, in referenceBasis.
+double cgalHullPerimeter(const std::vector<Vector3d>& points, const Vector3d& normal) {
+  Vector3d u, v;
+  referenceBasis(normal, u, v);
+  std::vector<Kernel::Point_2> flat;
+  flat.reserve(points.size());
+  for (const Vector3d& p : points) flat.emplace_back(p.dot(u), p.dot(v));
+  std::vector<Kernel::Point_2> hull;
+  CGAL::convex_hull_2(flat.begin(), flat.end(), std::back_inserter(hull));
+  double perimeter = 0;
+  for (std::size_t i = 0; hull.size() >= 2 && i < hull.size(); ++i)
+    perimeter += std::sqrt(CGAL::squared_distance(hull[i], hull[(i + 1) % hull.size()]));
+  return perimeter;
+}
+
 Curve fromCgal(Polyline polyline, const Vector3d& normal) {
   Curve curve;
   curve.closed = polyline.size() > 1 && polyline.front() == polyline.back();
   if (curve.closed) polyline.pop_back();
   curve.points = polyline.size();
-  Vector3d u, v;
-  referenceBasis(normal, u, v);
-  std::vector<Kernel::Point_2> flat;
+  std::vector<Vector3d> points;
   for (std::size_t i = 0; i < polyline.size(); ++i) {
-    const Vector3d p = toEigen(polyline[i]);
-    curve.centroid += p;
-    flat.emplace_back(p.dot(u), p.dot(v));
+    points.push_back(toEigen(polyline[i]));
+    curve.centroid += points.back();
     const std::size_t j = i + 1 < polyline.size() ? i + 1 : 0;
     if (j != 0 || curve.closed)
       curve.length += std::sqrt(CGAL::to_double(CGAL::squared_distance(polyline[i], polyline[j])));
   }
   curve.centroid /= static_cast<double>(polyline.size());
-  std::vector<Kernel::Point_2> hull;
-  CGAL::convex_hull_2(flat.begin(), flat.end(), std::back_inserter(hull));
-  for (std::size_t i = 0; hull.size() >= 2 && i < hull.size(); ++i)
-    curve.hull += std::sqrt(CGAL::squared_distance(hull[i], hull[(i + 1) % hull.size()]));
+  curve.hull = cgalHullPerimeter(points, normal);
   return curve;
 }
 
@@ -211,12 +250,22 @@ std::vector<NamedPlane> planesFor(const Mesh& body) {
   return planes;
 }
 
+using Slicer = CGAL::Polygon_mesh_slicer<CgalMesh, Kernel>;
+
+std::vector<Polyline> slice(const Slicer& slicer, const Vector3d& origin, const Vector3d& normal) {
+  std::vector<Polyline> polylines;
+  slicer(Kernel::Plane_3(Kernel::Point_3(origin.x(), origin.y(), origin.z()),
+                         Kernel::Vector_3(normal.x(), normal.y(), normal.z())),
+         std::back_inserter(polylines));
+  return polylines;
+}
+
 void compareOnBody(const Mesh& body, const std::string& what) {
   const Result<HalfedgeMesh> topology = HalfedgeMesh::build(body);
   ASSERT_TRUE(topology.isOk()) << topology.status().toString();
   const CgalMesh cgalMesh = toCgal(body);
   ASSERT_TRUE(CGAL::is_closed(cgalMesh));
-  CGAL::Polygon_mesh_slicer<CgalMesh, Kernel> slicer(cgalMesh);
+  const Slicer slicer(cgalMesh);
 
   for (const NamedPlane& named : planesFor(body)) {
     SCOPED_TRACE(what + ", " + named.name);
@@ -224,10 +273,7 @@ void compareOnBody(const Mesh& body, const std::string& what) {
     std::vector<Curve> ours;
     for (const geometry::CutLoop& loop : geometry::cutLoops(topology.value(), body, plane))
       ours.push_back(fromOurs(loop, plane.normal));
-    std::vector<Polyline> polylines;
-    slicer(Kernel::Plane_3(Kernel::Point_3(plane.origin.x(), plane.origin.y(), plane.origin.z()),
-                           Kernel::Vector_3(plane.normal.x(), plane.normal.y(), plane.normal.z())),
-           std::back_inserter(polylines));
+    const std::vector<Polyline> polylines = slice(slicer, plane.origin, plane.normal);
     std::vector<Curve> theirs;
     for (const Polyline& polyline : polylines) theirs.push_back(fromCgal(polyline, plane.normal));
 
@@ -265,23 +311,205 @@ void compareOnBody(const Mesh& body, const std::string& what) {
   }
 }
 
+const Measurer& measurer() {
+  static const std::unique_ptr<Measurer> result = []() -> std::unique_ptr<Measurer> {
+    const Result<std::string> text = io::readTextFile(BODYFIT_DATA_DIR "/measurements.json");
+    if (!text.isOk()) {
+      ADD_FAILURE() << text.status().toString();
+      return nullptr;
+    }
+    Result<MeasurementSet> set = MeasurementSet::fromJson(text.value());
+    if (!set.isOk()) {
+      ADD_FAILURE() << set.status().toString();
+      return nullptr;
+    }
+    Result<Measurer> made = Measurer::create(testing::bodyBasis().templateMesh(), set.value());
+    if (!made.isOk()) {
+      ADD_FAILURE() << made.status().toString();
+      return nullptr;
+    }
+    return std::make_unique<Measurer>(std::move(made.value()));
+  }();
+  if (!result) {
+    std::fprintf(stderr, "no Measurer for data/measurements.json\n");
+    std::abort();
+  }
+  return *result;
+}
+
+const char* keepName(MeasurementDefinition::Keep keep) {
+  switch (keep) {
+    case MeasurementDefinition::Keep::kAll:
+      return "all";
+    case MeasurementDefinition::Keep::kTorso:
+      return "torso";
+    case MeasurementDefinition::Keep::kArm:
+      return "arm";
+    case MeasurementDefinition::Keep::kLeft:
+      return "left";
+  }
+  return "?";
+}
+
+// Smallest distance from p to a point of the set.
+double distanceToPoints(const std::vector<Vector3d>& points, const Vector3d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Vector3d& q : points) best = std::min(best, (q - p).norm());
+  return best;
+}
+
+// Whether `hull` holds the hull points of our own unfiltered loop through hull.front() (the loop
+// Measurer chose: its kept points are a subset of it), i.e. whether the keep filter left the hull
+// unchanged. Uses only our code, so it does not presuppose agreement with CGAL.
+bool hullIsOfUnfilteredLoop(const HalfedgeMesh& topology, const Mesh& body,
+                            const geometry::Plane& plane, const std::vector<Vector3d>& hull) {
+  std::vector<Vector3d> loop;
+  double bestDistance = std::numeric_limits<double>::infinity();
+  for (const geometry::CutLoop& l : geometry::cutLoops(topology, body, plane)) {
+    if (l.points.size() < 3) continue;
+    std::vector<Vector3d> points;
+    for (const geometry::CutPoint& p : l.points) points.push_back(p.position);
+    const double d = distanceToPoints(points, hull.front());
+    if (d < bestDistance) bestDistance = d, loop = std::move(points);
+  }
+  EXPECT_LT(bestDistance, 1e-9) << "our hull point is not on our own loop";
+  Vector3d u, v;
+  geometry::planeBasis(plane.normal, u, v);
+  std::vector<Vector2d> flat;
+  for (const Vector3d& p : loop) flat.emplace_back(p.dot(u), p.dot(v));
+  const std::vector<uint32_t> unfiltered = geometry::convexHull(flat);
+  if (unfiltered.size() != hull.size()) return false;
+  for (uint32_t i : unfiltered)
+    if (distanceToPoints(hull, loop[i]) > 1e-9) return false;
+  return true;
+}
+
+// Every girth Measurer reports on this body against CGAL: slice at the explained plane; all
+// polylines (allLoops) or the one through our first hull point; the keep rule; convex_hull_2.
+// keep "left" (x >= 0, all points when fewer than 3 are left, as measure.cpp does) depends on
+// positions alone and is applied to CGAL's points. keep "torso" / "arm" drop / keep crossings of
+// edges with an arm vertex, which CGAL's polylines do not carry: those girths are compared only on
+// bodies where the filter did not change our hull, against CGAL's unfiltered loop.
+void compareGirthsOnBody(const Mesh& body, const std::string& what) {
+  const Measurer& m = measurer();
+  const std::vector<MeasurementDefinition>& definitions = m.definitions().measurements;
+  const Result<std::vector<MeasurementResult>> results = m.measureDetailed(body, false, true);
+  ASSERT_TRUE(results.isOk()) << results.status().toString();
+  const Result<HalfedgeMesh> topology = HalfedgeMesh::build(body);
+  ASSERT_TRUE(topology.isOk()) << topology.status().toString();
+  const CgalMesh cgalMesh = toCgal(body);
+  ASSERT_TRUE(CGAL::is_closed(cgalMesh));
+  const Slicer slicer(cgalMesh);
+  girthWorst.resize(definitions.size());
+
+  std::size_t girths = 0;
+  for (std::size_t i = 0; i < definitions.size(); ++i) {
+    const MeasurementDefinition& def = definitions[i];
+    if (def.kind != MeasurementKind::kGirth) continue;
+    ++girths;
+    SCOPED_TRACE(what + ", " + def.name);
+    const MeasurementResult& ours = results.value()[i];
+    const std::vector<Vector3d>& hull = ours.explain.points;
+    geometry::Plane plane;
+    plane.origin = ours.explain.planeOrigin;
+    plane.normal = ours.explain.planeNormal;
+    ASSERT_GE(hull.size(), 3u);
+    ASSERT_NEAR(plane.normal.norm(), 1, 1e-12);
+    // The explain geometry is the measured one: its perimeter is the value.
+    EXPECT_NEAR(geometry::closedPolylineLength(hull), ours.value, 1e-9);
+    GirthWorst& stats = girthWorst[i];
+    stats.name = def.name;
+    stats.keep = keepName(def.keep);
+    ++stats.bodies;
+
+    // CGAL's closed polylines, closing duplicate dropped; those under 3 points dropped as
+    // measure.cpp drops such loops.
+    std::vector<std::vector<Vector3d>> loops;
+    for (const Polyline& polyline : slice(slicer, plane.origin, plane.normal)) {
+      EXPECT_TRUE(polyline.size() > 1 && polyline.front() == polyline.back()) << "open polyline";
+      std::vector<Vector3d> points;
+      for (std::size_t k = 0; k + 1 < polyline.size(); ++k) points.push_back(toEigen(polyline[k]));
+      if (points.size() >= 3) loops.push_back(std::move(points));
+    }
+    ASSERT_FALSE(loops.empty());
+    if (loops.size() > 1) ++stats.severalLoops;
+
+    std::vector<Vector3d> points;
+    if (def.allLoops) {
+      for (const std::vector<Vector3d>& loop : loops)
+        points.insert(points.end(), loop.begin(), loop.end());
+    } else {
+      std::size_t best = 0;
+      double bestDistance = std::numeric_limits<double>::infinity();
+      for (std::size_t j = 0; j < loops.size(); ++j) {
+        const double d = distanceToPoints(loops[j], hull.front());
+        if (d < bestDistance) bestDistance = d, best = j;
+      }
+      ASSERT_LT(bestDistance, 1e-6) << "our first hull point is on no CGAL polyline";
+      points = loops[best];
+    }
+    // Every hull point of ours is a crossing CGAL found too.
+    for (const Vector3d& p : hull) EXPECT_LT(distanceToPoints(points, p), 1e-6);
+
+    switch (def.keep) {
+      case MeasurementDefinition::Keep::kAll:
+        break;
+      case MeasurementDefinition::Keep::kLeft: {
+        std::vector<Vector3d> kept;
+        for (const Vector3d& p : points)
+          if (p.x() >= 0) kept.push_back(p);
+        if (kept.size() < points.size()) ++stats.leftRemoved;
+        if (kept.size() >= 3) points = std::move(kept);
+        break;
+      }
+      case MeasurementDefinition::Keep::kTorso:
+      case MeasurementDefinition::Keep::kArm:
+        if (!hullIsOfUnfilteredLoop(topology.value(), body, plane, hull)) continue;
+        break;
+    }
+
+    const double reference = cgalHullPerimeter(points, plane.normal);
+    const double difference = std::fabs(ours.value - reference);
+    EXPECT_LE(difference, kToleranceMm) << ours.value << " vs CGAL " << reference;
+    stats.difference = std::max(stats.difference, difference);
+    ++stats.compared;
+  }
+  EXPECT_GT(girths, 0u) << "no girths in data/measurements.json";
+}
+
 // Body 0 is the default body; 1 … 50 have random sliders with that seed. Three tests of 17 bodies
 // each: under ctest every test is a process that loads the 40 MB basis, so one per body would
-// spend a minute loading it.
+// spend a minute loading it. Bodies are built once per process and shared by both tests.
 constexpr unsigned kBodies = 51, kBodiesPerTest = 17;
 
-class CgalGirth : public ::testing::TestWithParam<unsigned> {};
-
-TEST_P(CgalGirth, LoopsAndHullPerimetersMatchCgal) {
-  const BodyBasis& basis = testing::bodyBasis();
-  for (unsigned seed = GetParam() * kBodiesPerTest;
-       seed < std::min(kBodies, (GetParam() + 1) * kBodiesPerTest); ++seed) {
+const Mesh& bodyFor(unsigned seed) {
+  static std::vector<std::unique_ptr<Mesh>> built(kBodies);
+  if (!built[seed]) {
+    const BodyBasis& basis = testing::bodyBasis();
     const SliderValues sliders = seed == 0 ? SliderValues{} : testing::randomSliders(basis, seed);
-    const Result<Mesh> body = basis.build(sliders);
-    ASSERT_TRUE(body.isOk()) << body.status().toString();
-    compareOnBody(body.value(), "body " + std::to_string(seed));
+    Result<Mesh> body = basis.build(sliders);
+    EXPECT_TRUE(body.isOk()) << body.status().toString();
+    built[seed] = std::make_unique<Mesh>(body.isOk() ? std::move(body.value()) : Mesh{});
   }
+  return *built[seed];
 }
+
+class CgalGirth : public ::testing::TestWithParam<unsigned> {
+ protected:
+  template <typename Compare>
+  void forEachBody(Compare compare) {
+    for (unsigned seed = GetParam() * kBodiesPerTest;
+         seed < std::min(kBodies, (GetParam() + 1) * kBodiesPerTest); ++seed) {
+      const Mesh& body = bodyFor(seed);
+      ASSERT_GT(body.vertexCount(), 0u) << "body " << seed << " was not built";
+      compare(body, "body " + std::to_string(seed));
+    }
+  }
+};
+
+TEST_P(CgalGirth, LoopsAndHullPerimetersMatchCgal) { forEachBody(compareOnBody); }
+
+TEST_P(CgalGirth, MeasurementGirthsMatchCgal) { forEachBody(compareGirthsOnBody); }
 
 INSTANTIATE_TEST_SUITE_P(Bodies, CgalGirth,
                          ::testing::Range(0u, (kBodies + kBodiesPerTest - 1) / kBodiesPerTest));
