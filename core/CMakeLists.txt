@@ -15,8 +15,10 @@ add_library(bodyfit_core STATIC
   src/model/shape_model.cpp
   src/model/model_file.cpp
   src/model/train.cpp
+  src/model/conditional.cpp
   src/fit/refine.cpp
   src/fit/refine_lbfgs.cpp
+  src/fit/refine_girth.cpp
   src/fit/estimate.cpp
 )
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)

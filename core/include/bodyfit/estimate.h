@@ -97,17 +97,4 @@ class Estimator {
   std::shared_ptr<const Impl> impl_;
 };
 
-// The conditional Gaussian of the model's (W, P) given the measurements `given` (indices into
-// the model's measurement order) have `values`: the weights' conditional mean, and every
-// measurement's conditional mean and SD (given ones: their value, SD 0). The same ridge as the
-// model's regression is applied to the given block, so with all M given the weights equal
-// model.regress(values).
-struct Conditional {
-  Eigen::VectorXd weights;
-  Eigen::VectorXd measurementMean;
-  Eigen::VectorXd measurementSd;
-};
-Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<int>& given,
-                                    const Eigen::VectorXd& values);
-
 }  // namespace bodyfit

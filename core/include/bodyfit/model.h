@@ -139,4 +139,21 @@ class ShapeModel {
   void dequantiseBasis();
 };
 
+// Added to every ridge λ (standardised units) by the trainer and by conditioning alike, so the
+// normal equations stay solvable at λ = 0 and conditioning reproduces the stored regression.
+inline constexpr double kRidgeJitter = 1e-10;
+
+// The conditional Gaussian of the model's (W, P) given that the measurements `given` (indices
+// into the model's measurement order) have `values`: the weights' conditional mean, and every
+// measurement's conditional mean and SD (given ones: their value, SD 0). The given block gets
+// the model's ridge, Σ_SS + (λ + jitter)·diag(Σ_SS), so with all M given the weights equal
+// regress(values) — the full regression is the special case, not a second code path.
+struct Conditional {
+  Eigen::VectorXd weights;
+  Eigen::VectorXd measurementMean;
+  Eigen::VectorXd measurementSd;
+};
+Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<int>& given,
+                                    const Eigen::VectorXd& values);
+
 }  // namespace bodyfit

@@ -97,10 +97,4 @@ struct TrainedModel {
 Result<TrainedModel> trainShapeModel(const std::vector<Mesh>& bodies, const Mesh& templateMesh,
                                      const MeasurementSet& set, const TrainOptions& options);
 
-// The conditional-Gaussian regression for a subset of the measurements (indices into the model's
-// definitions): ŵ = μ_W + Σ_WS (Σ_SS + λ diag(Σ_SS))⁻¹ (P_S − μ_S). With every measurement and the
-// model's λ it equals regress(). Used for the report; the estimator may have its own.
-Eigen::VectorXd conditionalWeights(const ShapeModel& model, const std::vector<int>& subset,
-                                   const Eigen::VectorXd& values, double lambda);
-
 }  // namespace bodyfit

@@ -23,10 +23,6 @@ double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-// Added to the ridge λ exactly as the trainer does (core/src/model/train.cpp), so that
-// conditioning on all M measurements reproduces the stored regression.
-constexpr double kRidgeJitter = 1e-10;
-
 // ANSUR II extremes over both sexes (data/ansur2_stats.json), widened to 0.7 × min and
 // 1.35 × max; upper_arm_circumference (not in ANSUR) from the MakeHuman population's range.
 const struct {
@@ -91,37 +87,6 @@ Result<PlausibleRange> plausibleRange(const std::string& measurement) {
   for (const auto& r : kRanges)
     if (measurement == r.name) return PlausibleRange{r.min, r.max};
   return Status(ErrorCode::kInvalidArgument, "no plausible range for '" + measurement + "'");
-}
-
-Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<int>& given,
-                                    const VectorXd& values) {
-  const Eigen::Index k = static_cast<Eigen::Index>(model.components());
-  const Eigen::Index m = static_cast<Eigen::Index>(model.measurementCount());
-  const Eigen::Index s = static_cast<Eigen::Index>(given.size());
-  const MatrixXd& cov = model.jointCovariance();
-  const VectorXd& mean = model.jointMean();
-  std::vector<Eigen::Index> idx(given.size());
-  for (std::size_t a = 0; a < given.size(); ++a) idx[a] = k + given[a];
-  MatrixXd sss = cov(idx, idx);
-  MatrixXd sxs = cov(Eigen::all, idx);  // every variable against the given ones
-  VectorXd ds(s);
-  for (Eigen::Index a = 0; a < s; ++a) ds[a] = values[a] - mean[idx[a]];
-  // Ridge on standardised measurements: λ scaled by each given measurement's variance.
-  sss.diagonal() += (model.ridgeLambda() + kRidgeJitter) * cov(idx, idx).diagonal();
-  const Eigen::LDLT<MatrixXd> solver(sss);
-  const VectorXd shift = sxs * solver.solve(ds);
-  Conditional c;
-  c.weights = mean.head(k) + shift.head(k);
-  c.measurementMean = mean.tail(m) + shift.tail(m);
-  const MatrixXd explained = sxs.bottomRows(m) * solver.solve(sxs.bottomRows(m).transpose());
-  c.measurementSd.resize(m);
-  for (Eigen::Index i = 0; i < m; ++i)
-    c.measurementSd[i] = std::sqrt(std::max(0.0, cov(k + i, k + i) - explained(i, i)));
-  for (Eigen::Index a = 0; a < s; ++a) {
-    c.measurementMean[given[a]] = values[a];
-    c.measurementSd[given[a]] = 0;
-  }
-  return c;
 }
 
 struct Estimator::Impl {

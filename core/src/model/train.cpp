@@ -19,15 +19,15 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using ordered_json = nlohmann::ordered_json;
 
-// Added to every ridge λ (standardised units): keeps the normal equations solvable when λ = 0 and
-// measurements are collinear or constant, and far too small to change a fit otherwise.
-constexpr double kRidgeJitter = 1e-10;
 // Quantisation may cost at most this much (mm, max over vertices of every body), else float32.
 constexpr double kMaxQuantisationErrorMm = 0.1;
 
 Status invalid(const std::string& what) {
   return Status(ErrorCode::kInvalidArgument, "train: " + what);
 }
+
+// Shortest round-trip text of a number ("0.1", not std::to_string's "0.100000").
+std::string numberText(double x) { return ordered_json(x).dump(); }
 
 double secondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -152,28 +152,6 @@ std::string TrainingReport::toJson() const {
                   {"select_k", secondsSelect},
                   {"regression", secondsRegression}};
   return j.dump(2);
-}
-
-VectorXd conditionalWeights(const ShapeModel& model, const std::vector<int>& subset,
-                            const VectorXd& values, double lambda) {
-  const Eigen::Index k = static_cast<Eigen::Index>(model.components());
-  const Eigen::Index s = static_cast<Eigen::Index>(subset.size());
-  const MatrixXd& cov = model.jointCovariance();
-  const VectorXd& mean = model.jointMean();
-  MatrixXd sss(s, s), sws(k, s);
-  VectorXd ds(s);
-  for (Eigen::Index a = 0; a < s; ++a) {
-    const Eigen::Index ia = k + subset[static_cast<std::size_t>(a)];
-    ds[a] = values[a] - mean[ia];
-    for (Eigen::Index b = 0; b < s; ++b)
-      sss(a, b) = cov(ia, k + subset[static_cast<std::size_t>(b)]);
-    sws.col(a) = cov.block(0, ia, k, 1);
-  }
-  // λ (+ the same jitter as fitRidge) scaled by each measurement's variance: ridge on
-  // standardised measurements, so all M with the model's λ reproduce regress().
-  MatrixXd lhs = sss;
-  lhs.diagonal() += (lambda + kRidgeJitter) * sss.diagonal();
-  return mean.head(k) + sws * lhs.ldlt().solve(ds);
 }
 
 Result<TrainedModel> trainShapeModel(const std::vector<Mesh>& bodies, const Mesh& templateMesh,
@@ -345,8 +323,9 @@ Result<TrainedModel> trainShapeModel(const std::vector<Mesh>& bodies, const Mesh
     testXc.col(j) =
         positionsOf(bodies[static_cast<std::size_t>(test[static_cast<std::size_t>(j)])]) - muStored;
   const VectorXd muShift = mu - muStored;  // training bodies centred on the stored mean: xc + shift
-  report.heldOutReconstruction =
-      reconstructionErrors(basisStored, testXc, VectorXd::Zero(rows), report.explainedVariance);
+  if (nTest > 0)
+    report.heldOutReconstruction =
+        reconstructionErrors(basisStored, testXc, VectorXd::Zero(rows), report.explainedVariance);
   report.trainingReconstruction =
       reconstructionErrors(basisStored, xc, muShift, report.explainedVariance);
   int k = kMax;
@@ -356,7 +335,7 @@ Result<TrainedModel> trainShapeModel(const std::vector<Mesh>& bodies, const Mesh
     report.componentRule = "no held-out bodies: K = Kmax";
   } else if (options.kTargetMeanMm > 0) {
     report.componentRule = "smallest K with held-out mean reconstruction error ≤ " +
-                           std::to_string(options.kTargetMeanMm) + " mm (else Kmax)";
+                           numberText(options.kTargetMeanMm) + " mm (else Kmax)";
     for (const auto& r : report.heldOutReconstruction)
       if (r.meanMm <= options.kTargetMeanMm) {
         k = r.components;
@@ -365,7 +344,7 @@ Result<TrainedModel> trainShapeModel(const std::vector<Mesh>& bodies, const Mesh
   } else {
     const double limit = report.heldOutReconstruction.back().meanMm + options.kToleranceMm;
     report.componentRule = "smallest K with held-out mean reconstruction error within " +
-                           std::to_string(options.kToleranceMm) +
+                           numberText(options.kToleranceMm) +
                            " mm of the error at Kmax = " + std::to_string(kMax);
     for (const auto& r : report.heldOutReconstruction)
       if (r.meanMm <= limit) {
@@ -490,7 +469,7 @@ Result<TrainedModel> trainShapeModel(const std::vector<Mesh>& bodies, const Mesh
       for (std::size_t s = 0; s < subset.size(); ++s)
         given[static_cast<Eigen::Index>(s)] = pTest(subset[s], j);
       const VectorXd wHat = full ? model.regress(pTest.col(j))
-                                 : conditionalWeights(model, subset, given, model.ridgeLambda());
+                                 : conditionOnMeasurements(model, subset, given).weights;
       const Eigen::ArrayXd d =
           vertexDistances(model.basis() * wHat - testXc.col(j));  // both relative to the stored μ
       sum += d.mean();

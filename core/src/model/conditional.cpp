@@ -1,0 +1,42 @@
+// Conditioning the model's joint Gaussian of (PCA weights, measurements) on any subset of the
+// measurements (METHOD.md §2, the product's extension of the paper's full-set regression).
+#include <algorithm>
+#include <cmath>
+
+#include "bodyfit/model.h"
+
+namespace bodyfit {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<int>& given,
+                                    const VectorXd& values) {
+  const Eigen::Index k = static_cast<Eigen::Index>(model.components());
+  const Eigen::Index m = static_cast<Eigen::Index>(model.measurementCount());
+  const MatrixXd& cov = model.jointCovariance();
+  const VectorXd& mean = model.jointMean();
+  std::vector<Eigen::Index> idx(given.size());
+  for (std::size_t a = 0; a < given.size(); ++a) idx[a] = k + given[a];
+  MatrixXd sss = cov(idx, idx);
+  const MatrixXd sxs = cov(Eigen::all, idx);  // every variable against the given ones
+  VectorXd ds(static_cast<Eigen::Index>(idx.size()));
+  for (std::size_t a = 0; a < idx.size(); ++a) ds[a] = values[a] - mean[idx[a]];
+  sss.diagonal() += (model.ridgeLambda() + kRidgeJitter) * cov(idx, idx).diagonal();
+  const Eigen::LDLT<MatrixXd> solver(sss);
+  const VectorXd shift = sxs * solver.solve(ds);
+  Conditional c;
+  c.weights = mean.head(k) + shift.head(k);
+  c.measurementMean = mean.tail(m) + shift.tail(m);
+  const MatrixXd explained = sxs.bottomRows(m) * solver.solve(sxs.bottomRows(m).transpose());
+  c.measurementSd.resize(m);
+  for (Eigen::Index i = 0; i < m; ++i)
+    c.measurementSd[i] = std::sqrt(std::max(0.0, cov(k + i, k + i) - explained(i, i)));
+  for (std::size_t a = 0; a < given.size(); ++a) {
+    c.measurementMean[given[a]] = values[a];
+    c.measurementSd[given[a]] = 0;
+  }
+  return c;
+}
+
+}  // namespace bodyfit
