@@ -18,6 +18,7 @@ add_executable(bodyfit_tests
   core/body_jacobian_test.cpp
   core/model_test.cpp
   core/model_fuzz_corpus_test.cpp
+  core/refine_test.cpp
 )
 target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools GTest::gtest_main)
 # Tests may reach private core headers (geometry/plane_cut.h ...) to test them directly.

@@ -7,9 +7,14 @@ add_library(bodyfit_tools STATIC
   cli/cmd_body.cpp
   cli/cmd_ansur.cpp
   cli/cmd_measure.cpp
+  cli/cmd_estimate.cpp
+  cli/cmd_build_models.cpp
   cli/cmd_model.cpp
   landmarks/find_landmarks.cpp
   ansur/ansur_stats.cpp
+  population/population.cpp
+  population/self_intersection.cpp
+  cli/cmd_population.cpp
 )
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bodyfit_tools PUBLIC bodyfit_core nlohmann_json::nlohmann_json)

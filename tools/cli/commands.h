@@ -25,8 +25,11 @@ int runSliders(const Args& args);
 int runAnsurStats(const Args& args);
 int runFindLandmarks(const Args& args);
 int runMeasure(const Args& args);
+int runEstimate(const Args& args);
+int runBuildModels(const Args& args);
 int runTrain(const Args& args);
 int runModelInfo(const Args& args);
+int runPopulation(const Args& args);
 
 // data/measurements.json as the build copies it: <folder of the executable>/../data/.
 std::string defaultDefinitionsPath();

@@ -25,6 +25,16 @@ commands:
   measure BODY.obj [--explain] [--definitions FILE] [--basis BASIS]
         print the body's 24 measurements as JSON {name: value} (mm; body_mass in kg); with
         --explain {name: {value, kind, points, plane}} (the geometry each one used)
+  estimate --model M --measurements in.json --out body.obj [--report r.json]
+           [--stages linear|pca|full]
+        a body from measurements {name: value} (mm; body_mass in kg); the report (stdout without
+        --report) holds requested, achieved, predicted (mean, sd), timings and warnings
+  estimate --model M --batch subjects.csv --out-dir DIR [--stages ...]
+        one body per CSV row (header: measurement names, optional id column; empty cells are
+        left out), DIR/summary.csv with the achieved values; uses both cores
+  build-models [--n N] [--seed S] [--threads T] [--out-dir data/models] [--report FILE]
+        rebuild the default models: per sex an ANSUR II-matched population and the shape model
+        trained on it (data/models/female.bfmodel, male.bfmodel)
   find-landmarks [--package DIR] [--basis BASIS] [--out FILE]
         find the landmarks on the template by their rules and write the measurement definitions
         (default data/measurements.json, committed)
@@ -39,6 +49,12 @@ commands:
   model-info --model MODEL
         print what a model file holds as JSON: vertices, faces, components, training_bodies,
         explained_variance, measurements, population {names, mean, covariance}, provenance
+  population --sex female|male --out FILE [--n N] [--seed S] [--threads T]
+        [--ansur-stats FILE] [--solver lm|lbfgsb] [--mass fit|calibrate] [--pilot P]
+        [--prior W] [--accept SD] [--restarts R] [--max-iterations I] [--check-intersections 0|1]
+        fit N MakeHuman bodies to measurement vectors drawn from ANSUR II (default N 2000,
+        --ansur-stats data/ansur2_stats.json); writes the population JSON and prints fit
+        statistics, the density calibration and the population-vs-ANSUR table
 
 options:
   -h, --help    this text
@@ -67,8 +83,11 @@ int main(int argc, char** argv) {
   if (a.command == "ansur-stats") return runAnsurStats(a);
   if (a.command == "find-landmarks") return runFindLandmarks(a);
   if (a.command == "measure") return runMeasure(a);
+  if (a.command == "estimate") return runEstimate(a);
+  if (a.command == "build-models") return runBuildModels(a);
   if (a.command == "train") return runTrain(a);
   if (a.command == "model-info") return runModelInfo(a);
+  if (a.command == "population") return runPopulation(a);
   std::fprintf(stderr, "bodyfit: unknown command '%s'\n\n%s", a.command.c_str(), kUsage);
   return 2;
 }

@@ -5,7 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
+#include <unordered_map>
+
+#include "geometry/plane_cut.h"
 
 namespace bodyfit {
 namespace {
@@ -13,71 +17,77 @@ namespace {
 using Rule = BodyJacobian::FactorRule;
 using Kind = Rule::Kind;
 
-// A value and its right-hand derivative with respect to one slider.
+// A value and its one-sided derivatives with respect to one slider: d from the right
+// (lim h→0+ (φ(s + h) − φ(s)) / h), l from the left. They differ only at kinks.
 struct Dual {
-  double v, d;
+  double v, d, l;
 };
+Dual linear(double v, double slope) { return {v, slope, slope}; }
 
-// max with the right-hand derivative: at a tie the larger slope wins (it is the larger function
-// just to the right). The value is exactly std::max, so factors match evaluateFactors bit for bit.
-Dual maxR(Dual a, Dual b) {
+// max at a tie: to the right the piece with the larger slope is the larger function, to the left
+// the one with the smaller slope. The value is exactly std::max, so factors match
+// evaluateFactors bit for bit.
+Dual maxD(Dual a, Dual b) {
   if (a.v > b.v) return a;
   if (b.v > a.v) return b;
-  return {std::max(a.v, b.v), std::max(a.d, b.d)};
+  return {std::max(a.v, b.v), std::max(a.d, b.d), std::min(a.l, b.l)};
 }
-Dual minR(Dual a, Dual b) {
+Dual minD(Dual a, Dual b) {
   if (a.v < b.v) return a;
   if (b.v < a.v) return b;
-  return {std::min(a.v, b.v), std::min(a.d, b.d)};
+  return {std::min(a.v, b.v), std::min(a.d, b.d), std::max(a.l, b.l)};
 }
+const Dual kZero{0.0, 0.0, 0.0};
 
 // The min / average / max triple of a [0, 1] slider (macro_weights.cpp minAverageMax).
 Dual triple(Kind kind, double x) {
-  const Dual max = maxR({0.0, 0.0}, {2 * x - 1, 2.0});
-  const Dual min = maxR({0.0, 0.0}, {1 - 2 * x, -2.0});
+  const Dual max = maxD(kZero, linear(2 * x - 1, 2.0));
+  const Dual min = maxD(kZero, linear(1 - 2 * x, -2.0));
   if (kind == Kind::kMax) return max;
   if (kind == Kind::kMin) return min;
-  const Dual m = maxR(max, min);
-  return {1 - m.v, -m.d};
+  const Dual m = maxD(max, min);
+  return {1 - m.v, -m.d, -m.l};
 }
 
-// The age factors (macro_weights.cpp ageFactors), including the child branch below 0.5.
-Dual age(Kind kind, double a) {
-  if (a < 0.5) {
-    const Dual young = maxR({0.0, 0.0}, {3.2 * (a - 0.1875), 3.2});
-    switch (kind) {
-      case Kind::kBaby:
-        return maxR({0.0, 0.0}, {1 - 5.333 * a, -5.333});
-      case Kind::kChild: {
-        const Dual q = minR({1.0, 0.0}, {5.333 * a, 5.333});
-        return maxR({0.0, 0.0}, {q.v - young.v, q.d - young.d});
-      }
-      case Kind::kYoung:
-        return young;
-      default:
-        return {0.0, 0.0};
-    }
-  }
-  const double old = 2 * a - 1;
+// The age factors below 0.5 (macro_weights.cpp ageFactors: baby, child, young; old = 0).
+Dual childAge(Kind kind, double a) {
+  const Dual young = maxD(kZero, linear(3.2 * (a - 0.1875), 3.2));
   switch (kind) {
-    case Kind::kOld:
-      return {old, 2.0};
+    case Kind::kBaby:
+      return maxD(kZero, linear(1 - 5.333 * a, -5.333));
+    case Kind::kChild: {
+      const Dual q = minD({1.0, 0.0, 0.0}, linear(5.333 * a, 5.333));
+      return maxD(kZero, {q.v - young.v, q.d - young.d, q.l - young.l});
+    }
     case Kind::kYoung:
-      return {1 - old, -2.0};
+      return young;
     default:
-      return {0.0, 0.0};
+      return kZero;
   }
+}
+
+// From 0.5 up: old = 2a − 1, young = 1 − old. At exactly 0.5 (the adult rule's first point) the
+// left derivative is the child rule's.
+Dual age(Kind kind, double a) {
+  if (a < 0.5) return childAge(kind, a);
+  const double old = 2 * a - 1;
+  Dual out = kind == Kind::kOld     ? linear(old, 2.0)
+             : kind == Kind::kYoung ? linear(1 - old, -2.0)
+                                    : kZero;
+  if (a == 0.5) out.l = childAge(kind, a).l;
+  return out;
 }
 
 bool endsWith(const std::string& s, const std::string& suffix) {
-  return s.size() > suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() > suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 }  // namespace
 
-double WeightDerivatives::at(std::size_t t, uint32_t j) const {
+double WeightDerivatives::at(std::size_t t, uint32_t j, bool left) const {
   for (uint32_t e = rowStart[t]; e < rowStart[t + 1]; ++e)
-    if (slider[e] == j) return derivative[e];
+    if (slider[e] == j) return left ? leftDerivative[e] : derivative[e];
   return 0.0;
 }
 
@@ -90,6 +100,7 @@ int BodyJacobian::sliderIndex(const std::string& name) const {
 
 Result<BodyJacobian> BodyJacobian::create(const BodyBasis& basis) {
   BodyJacobian jac(basis);
+  BODYFIT_ASSIGN_OR_RETURN(jac.topology_, HalfedgeMesh::build(basis.templateMesh()));
   auto need = [&](const std::string& name, uint32_t& out) {
     const int i = jac.sliderIndex(name);
     if (i < 0) return false;
@@ -132,11 +143,12 @@ Result<BodyJacobian> BodyJacobian::create(const BodyBasis& basis) {
     }
     if (!found) {
       // The families of evaluateFactors: "<min|average|max><suffix>", first suffix that matches.
-      static const std::pair<const char*, const char*> kFamilies[] = {{"muscle", "muscle"},
-                                                                      {"weight", "weight"},
-                                                                      {"height", "height"},
-                                                                      {"cup", "breastsize"},
-                                                                      {"firmness", "breastfirmness"}};
+      static const std::pair<const char*, const char*> kFamilies[] = {
+          {"muscle", "muscle"},
+          {"weight", "weight"},
+          {"height", "height"},
+          {"cup", "breastsize"},
+          {"firmness", "breastfirmness"}};
       for (const auto& [suffix, slider] : kFamilies) {
         if (!endsWith(f, suffix)) continue;
         const std::string level = f.substr(0, f.size() - std::string(suffix).size());
@@ -180,26 +192,26 @@ SliderValues BodyJacobian::sliderValues(const std::vector<double>& sliders) cons
 }
 
 void BodyJacobian::factors(const std::vector<double>& s, std::vector<double>& value,
-                           std::vector<std::vector<std::pair<uint32_t, double>>>* derivative) const {
+                           std::vector<std::vector<FactorDerivative>>* derivative) const {
   value.resize(rules_.size());
   if (derivative) derivative->assign(rules_.size(), {});
   const double raceSum = s[african_] + s[asian_] + s[caucasian_];
   for (std::size_t f = 0; f < rules_.size(); ++f) {
     const Rule& r = rules_[f];
     const double x = s[r.slider];
-    Dual out{0.0, 0.0};
+    Dual out = kZero;
     switch (r.kind) {
       case Kind::kIncr:
-        out = maxR({0.0, 0.0}, {x, 1.0});
+        out = maxD(kZero, linear(x, 1.0));
         break;
       case Kind::kDecr:
-        out = maxR({0.0, 0.0}, {-x, -1.0});
+        out = maxD(kZero, linear(-x, -1.0));
         break;
       case Kind::kMale:
-        out = {x, 1.0};
+        out = linear(x, 1.0);
         break;
       case Kind::kFemale:
-        out = {1 - x, -1.0};
+        out = linear(1 - x, -1.0);
         break;
       case Kind::kBaby:
       case Kind::kChild:
@@ -212,8 +224,10 @@ void BodyJacobian::factors(const std::vector<double>& s, std::vector<double>& va
         if (derivative) {
           // ∂(x / S)/∂x = 1/S − x/S², ∂/∂(other) = −x/S²: smooth, no kink.
           const double dOther = -x / (raceSum * raceSum);
-          for (uint32_t j : {african_, asian_, caucasian_})
-            (*derivative)[f].emplace_back(j, j == r.slider ? 1 / raceSum + dOther : dOther);
+          for (uint32_t j : {african_, asian_, caucasian_}) {
+            const double d = j == r.slider ? 1 / raceSum + dOther : dOther;
+            (*derivative)[f].push_back({j, d, d});
+          }
         }
         continue;
       }
@@ -224,24 +238,56 @@ void BodyJacobian::factors(const std::vector<double>& s, std::vector<double>& va
         break;
     }
     value[f] = out.v;
-    if (derivative && out.d != 0) (*derivative)[f].emplace_back(r.slider, out.d);
+    if (derivative && (out.d != 0 || out.l != 0))
+      (*derivative)[f].push_back({r.slider, out.d, out.l});
   }
+}
+
+std::vector<double> BodyJacobian::kinks(uint32_t slider) const {
+  std::vector<double> out;
+  for (const Rule& r : rules_) {
+    if (r.slider != slider) continue;
+    switch (r.kind) {
+      case Kind::kIncr:
+      case Kind::kDecr:
+        out.push_back(0.0);
+        break;
+      case Kind::kMin:
+      case Kind::kAverage:
+      case Kind::kMax:
+        out.push_back(0.5);
+        break;
+      case Kind::kBaby:
+      case Kind::kChild:
+      case Kind::kYoung:
+      case Kind::kOld:
+        out.insert(out.end(), {0.1875, 1 / 5.333, 0.5});
+        break;
+      default:
+        break;
+    }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
 }
 
 WeightDerivatives BodyJacobian::weightDerivatives(const std::vector<double>& sliders) const {
   std::vector<double> phi;
-  std::vector<std::vector<std::pair<uint32_t, double>>> dphi;
+  std::vector<std::vector<FactorDerivative>> dphi;
   factors(sliders, phi, &dphi);
   const auto& targets = basis_->targets();
   WeightDerivatives out;
   out.weights.reserve(targets.size());
   out.rowStart.reserve(targets.size() + 1);
   out.rowStart.push_back(0);
-  std::vector<std::pair<uint32_t, double>> row;
+  std::vector<FactorDerivative> row;
   for (const MorphTarget& t : targets) {
     double w = t.factorIds.empty() ? 0.0 : 1.0;  // exactly BodyBasis::targetWeights
     for (uint32_t f : t.factorIds) w *= phi[f];
     out.weights.push_back(w);
+    // Product rule, one side at a time (both sides of a product of continuous one-sided
+    // differentiable factors follow it).
     row.clear();
     for (std::size_t a = 0; a < t.factorIds.size(); ++a) {
       const auto& d = dphi[t.factorIds[a]];
@@ -250,19 +296,25 @@ WeightDerivatives BodyJacobian::weightDerivatives(const std::vector<double>& sli
       for (std::size_t b = 0; b < t.factorIds.size(); ++b)
         if (b != a) others *= phi[t.factorIds[b]];
       if (others == 0) continue;
-      for (const auto& [j, dj] : d) {
-        auto it = std::find_if(row.begin(), row.end(), [&](const auto& e) { return e.first == j; });
-        if (it == row.end())
-          row.emplace_back(j, dj * others);
-        else
-          it->second += dj * others;
+      for (const FactorDerivative& e : d) {
+        auto it = std::find_if(row.begin(), row.end(),
+                               [&](const FactorDerivative& r) { return r.slider == e.slider; });
+        if (it == row.end()) {
+          row.push_back({e.slider, e.right * others, e.left * others});
+        } else {
+          it->right += e.right * others;
+          it->left += e.left * others;
+        }
       }
     }
-    std::sort(row.begin(), row.end());
-    for (const auto& [j, dj] : row) {
-      if (dj == 0) continue;
-      out.slider.push_back(j);
-      out.derivative.push_back(dj);
+    std::sort(row.begin(), row.end(), [](const FactorDerivative& x, const FactorDerivative& y) {
+      return x.slider < y.slider;
+    });
+    for (const FactorDerivative& e : row) {
+      if (e.right == 0 && e.left == 0) continue;
+      out.slider.push_back(e.slider);
+      out.derivative.push_back(e.right);
+      out.leftDerivative.push_back(e.left);
     }
     out.rowStart.push_back(static_cast<uint32_t>(out.slider.size()));
   }
@@ -304,13 +356,23 @@ std::vector<double> BodyJacobian::vertexDerivative(const WeightDerivatives& d, u
   return out;
 }
 
-Result<MeasurementJacobian> BodyJacobian::measurementJacobian(
-    const Measurer& measurer, const std::vector<double>& sliders,
-    const std::vector<uint32_t>& free) const {
+Result<MeasurementJacobian> BodyJacobian::measurementJacobian(const Measurer& measurer,
+                                                              const std::vector<double>& sliders,
+                                                              const std::vector<uint32_t>& free,
+                                                              GirthGradient girths,
+                                                              const std::vector<bool>* left) const {
   MeasurementJacobian out;
   out.body = build(sliders);
+  const bool moving = girths == GirthGradient::kMovingCut;
   BODYFIT_ASSIGN_OR_RETURN(std::vector<MeasurementResult> results,
-                           measurer.measureDetailed(out.body, /*gradients=*/true, false));
+                           measurer.measureDetailed(out.body, /*gradients=*/true, moving));
+  if (moving)
+    for (std::size_t i = 0; i < results.size(); ++i)
+      if (measurer.definitions().measurements[i].kind == MeasurementKind::kGirth) {
+        BODYFIT_ASSIGN_OR_RETURN(
+            results[i].gradient,
+            movingCutGradient(measurer, out.body, static_cast<int>(i), results[i]));
+      }
   const std::size_t m = results.size();
   const std::size_t n = free.size();
   const std::size_t vertexCount = out.body.vertexCount();
@@ -318,9 +380,10 @@ Result<MeasurementJacobian> BodyJacobian::measurementJacobian(
   for (const MeasurementResult& r : results) out.values.push_back(r.value);
   out.jacobian = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(n));
 
-  // Column of each slider in θ (−1: not free).
-  std::vector<int> column(sliderCount(), -1);
-  for (std::size_t k = 0; k < n; ++k) column[free[k]] = static_cast<int>(k);
+  // Columns of each slider in θ: a slider may appear twice, once per side.
+  std::vector<std::vector<std::pair<int, bool>>> columns(sliderCount());
+  for (std::size_t k = 0; k < n; ++k)
+    columns[free[k]].emplace_back(static_cast<int>(k), left && k < left->size() && (*left)[k]);
 
   // Gradients indexed by vertex: dense measurements (volume touches every vertex) as xyz arrays,
   // sparse ones as a per-vertex CSR list of (measurement, ∂m/∂p_v).
@@ -361,7 +424,7 @@ Result<MeasurementJacobian> BodyJacobian::measurementJacobian(
   for (std::size_t t = 0; t < targets.size(); ++t) {
     bool needed = false;
     for (uint32_t e = wd.rowStart[t]; e < wd.rowStart[t + 1] && !needed; ++e)
-      needed = column[wd.slider[e]] >= 0;
+      needed = !columns[wd.slider[e]].empty();
     if (!needed) continue;
     const MorphTarget& target = targets[t];
     c.setZero();
@@ -373,15 +436,155 @@ Result<MeasurementJacobian> BodyJacobian::measurementJacobian(
         const double* g = &dense[q][3 * v];
         c[static_cast<Eigen::Index>(denseIds[q])] += g[0] * o[0] + g[1] * o[1] + g[2] * o[2];
       }
-      for (uint32_t e = start[v]; e < start[v + 1]; ++e) c[entryMeasurement[e]] += entryGradient[e].dot(o);
+      for (uint32_t e = start[v]; e < start[v + 1]; ++e)
+        c[entryMeasurement[e]] += entryGradient[e].dot(o);
     }
     c *= scale;
-    for (uint32_t e = wd.rowStart[t]; e < wd.rowStart[t + 1]; ++e) {
-      const int col = column[wd.slider[e]];
-      if (col >= 0) out.jacobian.col(col) += wd.derivative[e] * c;
-    }
+    for (uint32_t e = wd.rowStart[t]; e < wd.rowStart[t + 1]; ++e)
+      for (const auto& [col, useLeft] : columns[wd.slider[e]])
+        out.jacobian.col(col) += (useLeft ? wd.leftDerivative[e] : wd.derivative[e]) * c;
   }
   return out;
+}
+
+namespace {
+
+// Accumulates (vertex, ∂/∂p_v) pairs and merges duplicates.
+struct GradientSum {
+  std::vector<std::pair<uint32_t, Eigen::Vector3d>> entries;
+  void add(uint32_t v, const Eigen::Vector3d& d) { entries.emplace_back(v, d); }
+  void addLandmark(const Landmark& l, const Eigen::Vector3d& d) {
+    for (std::size_t k = 0; k < l.vertices.size(); ++k) add(l.vertices[k], l.weights[k] * d);
+  }
+  SparseGradient finish() {
+    std::sort(entries.begin(), entries.end(),
+              [](const auto& x, const auto& y) { return x.first < y.first; });
+    SparseGradient g;
+    for (const auto& [v, d] : entries) {
+      if (!g.vertices.empty() && g.vertices.back() == v) {
+        g.d.back() += d;
+      } else {
+        g.vertices.push_back(v);
+        g.d.push_back(d);
+      }
+    }
+    return g;
+  }
+};
+
+Eigen::Vector3d landmarkPoint(const Landmark& l, const Mesh& body) {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < l.vertices.size(); ++k)
+    p += l.weights[k] * body.vertex(l.vertices[k]);
+  return p;
+}
+
+struct PositionHash {
+  std::size_t operator()(const Eigen::Vector3d& p) const {
+    uint64_t h = 1469598103934665603ull;
+    for (int c = 0; c < 3; ++c) {
+      uint64_t bits = 0;
+      const double v = p[c] == 0 ? 0.0 : p[c];  // +0 and −0 alike
+      std::memcpy(&bits, &v, sizeof bits);
+      h = (h ^ bits) * 1099511628211ull;
+    }
+    return static_cast<std::size_t>(h);
+  }
+};
+
+}  // namespace
+
+// Girth L = Σ |q_i − q_{i+1}| over the hull points q = (1 − t) p_a + t p_b, t = n·(o − p_a) /
+// n·(p_b − p_a). With g_i = ∂L/∂q_i, e = p_b − p_a, D = n·e, s = g_i·e:
+//   ∂L/∂p_a = (1 − t) g_i − s (1 − t)/D n,  ∂L/∂p_b = t g_i − s t/D n,
+//   ∂L/∂o = s/D n,  ∂L/∂n = s/D (o − q_i),
+// then o = origin landmark + offset·n and n from its landmarks (vertical: constant; axis:
+// (to − from)/|to − from|; through: ±(x̂ × (through − origin))/|…|).
+Result<SparseGradient> BodyJacobian::movingCutGradient(const Measurer& measurer, const Mesh& body,
+                                                       int index,
+                                                       const MeasurementResult& result) const {
+  const MeasurementSet& set = measurer.definitions();
+  if (index < 0 || static_cast<std::size_t>(index) >= set.measurements.size() ||
+      set.measurements[index].kind != MeasurementKind::kGirth)
+    return Status(ErrorCode::kInvalidArgument, "movingCutGradient needs the index of a girth");
+  const MeasurementDefinition& m = set.measurements[index];
+  auto landmark = [&](const std::string& name) -> const Landmark* {
+    for (const Landmark& l : set.landmarks)
+      if (l.name == name) return &l;
+    return nullptr;
+  };
+  const std::vector<Eigen::Vector3d>& hull = result.explain.points;
+  geometry::Plane plane;
+  plane.origin = result.explain.planeOrigin;
+  plane.normal = result.explain.planeNormal;
+  const Landmark* origin = landmark(m.plane.origin);
+  if (hull.size() < 3 || origin == nullptr)
+    return Status(ErrorCode::kInvalidArgument,
+                  "girth '" + m.name + "': no hull or origin landmark (measure with explain)");
+  // The hull points are cut points of this plane: find their edges and t.
+  std::unordered_map<Eigen::Vector3d, geometry::CutPoint, PositionHash> cut;
+  for (const geometry::CutLoop& loop : geometry::cutLoops(topology_, body, plane))
+    for (const geometry::CutPoint& p : loop.points) cut.emplace(p.position, p);
+  const Eigen::Vector3d& n = plane.normal;
+  const Eigen::Vector3d& o = plane.origin;
+  GradientSum g;
+  Eigen::Vector3d dO = Eigen::Vector3d::Zero(), dN = Eigen::Vector3d::Zero();
+  const std::size_t count = hull.size();
+  for (std::size_t i = 0; i < count; ++i) {
+    auto it = cut.find(hull[i]);
+    if (it == cut.end())
+      return Status(ErrorCode::kInvalidArgument,
+                    "girth '" + m.name + "': a hull point is not on the cut");
+    const geometry::CutPoint& p = it->second;
+    Eigen::Vector3d gi = Eigen::Vector3d::Zero();
+    for (const std::size_t j : {(i + count - 1) % count, (i + 1) % count}) {
+      const Eigen::Vector3d e = hull[i] - hull[j];
+      const double len = e.norm();
+      if (len > 0) gi += e / len;
+    }
+    const Eigen::Vector3d e = body.vertex(p.b) - body.vertex(p.a);
+    const double D = n.dot(e);
+    if (std::abs(D) < 1e-12) {  // edge in the plane: t is undefined, keep the frozen part
+      g.add(p.a, (1 - p.t) * gi);
+      g.add(p.b, p.t * gi);
+      continue;
+    }
+    const double s = gi.dot(e);
+    g.add(p.a, (1 - p.t) * gi - s * (1 - p.t) / D * n);
+    g.add(p.b, p.t * gi - s * p.t / D * n);
+    dO += s / D * n;
+    dN += s / D * (o - hull[i]);
+  }
+  // o = origin landmark + offset · n.
+  g.addLandmark(*origin, dO);
+  dN += m.plane.offsetMm * dO;
+  switch (m.plane.normal) {
+    case GirthPlane::Normal::kVertical:
+      break;
+    case GirthPlane::Normal::kAxis: {
+      const Landmark* from = landmark(m.plane.axisFrom);
+      const Landmark* to = landmark(m.plane.axisTo);
+      if (!from || !to) return Status(ErrorCode::kInvalidArgument, m.name + ": axis landmarks");
+      const Eigen::Vector3d d = landmarkPoint(*to, body) - landmarkPoint(*from, body);
+      const Eigen::Vector3d dd = (dN - n * n.dot(dN)) / d.norm();
+      g.addLandmark(*to, dd);
+      g.addLandmark(*from, -dd);
+      break;
+    }
+    case GirthPlane::Normal::kThrough: {
+      const Landmark* through = landmark(m.plane.through);
+      if (!through) return Status(ErrorCode::kInvalidArgument, m.name + ": through landmark");
+      const Eigen::Vector3d along = landmarkPoint(*through, body) - landmarkPoint(*origin, body);
+      const Eigen::Vector3d c = Eigen::Vector3d::UnitX().cross(along);
+      const double sigma = c.y() < 0 ? -1.0 : 1.0;  // n = σ c / |c|
+      const Eigen::Vector3d dc = sigma * (dN - n * n.dot(dN)) / c.norm();
+      const Eigen::Vector3d dAlong = dc.cross(Eigen::Vector3d::UnitX());
+      g.addLandmark(*through, dAlong);
+      g.addLandmark(*origin, -dAlong);
+      break;
+    }
+  }
+  return g.finish();
 }
 
 }  // namespace bodyfit

@@ -1,0 +1,126 @@
+// Shared between the two stage-2 solvers (refine.cpp: constrained Gauss–Newton and the common
+// driver; refine_lbfgs.cpp: the paper's L-BFGS formulation). Private to the core.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "bodyfit/halfedge.h"
+#include "bodyfit/refine.h"
+#include "geometry/plane_cut.h"
+
+namespace bodyfit {
+
+struct Refiner::Impl {
+  explicit Impl(Measurer m) : measurer(std::move(m)) {}
+
+  RefinerOptions options;
+  Measurer measurer;
+  HalfedgeMesh topology;
+  uint32_t n = 0;
+  std::vector<std::vector<uint32_t>> neighbours;     // sorted 1-rings
+  std::vector<std::pair<uint32_t, uint32_t>> edges;  // undirected, first < second
+
+  // P A Pᵀ = L D Lᵀ with L unit lower triangular, stored by columns without its diagonal (CSC),
+  // copied out of Eigen's SimplicialLDLT so the solves can run three coordinates at once and skip
+  // the zero part of sparse right-hand sides. Vertex v is row perm[v] of the permuted system.
+  std::vector<int> colStart;         // n + 1
+  std::vector<int> rowIndex;         // row of each entry, or (narrowRows) in rowIndex16:
+  std::vector<uint16_t> rowIndex16;  // half the bytes to stream when n ≤ 65536
+  bool narrowRows = false;
+  // Single precision: the solves are bound by streaming the factor from memory, and halving it
+  // halves them. The solves accumulate in double, and G and the displacement use the same
+  // rounded factor, so the linear model stays exactly consistent; the prior is then
+  // L̃DL̃ᵀ, within ~1e-7 of A entrywise.
+  std::vector<float> lower;
+  std::vector<double> diagonal;  // D
+  std::vector<uint32_t> perm;
+
+  RefinerFactorStats stats;
+};
+
+namespace refine_detail {
+
+class Clock {
+ public:
+  double ms() const {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
+        .count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+// A checked target with its tolerance and the scale that makes residuals dimensionless (in
+// tolerances), so millimetres and kilograms weigh alike in the solvers.
+struct Request {
+  int index = -1;
+  double target = 0;
+  double tolerance = 0;
+  MeasurementKind kind = MeasurementKind::kHeight;
+};
+
+// Positions as doubles, xyz interleaved.
+std::vector<double> positionsOf(const Mesh& mesh);
+// `like` with its positions replaced (rounded to float, as every Mesh holds them).
+Mesh withPositions(const Mesh& like, const std::vector<double>& x);
+
+// Worst |value − target| / tolerance over the requests.
+double worstError(const std::vector<Request>& requests, const std::vector<double>& values);
+
+// True (with the reason) when the time budget is spent or the caller cancelled.
+bool shouldStop(const RefineOptions& options, const Clock& clock, RefineStop& why);
+
+// Measurement-engine time is tracked separately from solver time.
+struct Timed {
+  double measureMs = 0;
+  Result<std::vector<MeasurementResult>> measure(const Measurer& m, const Mesh& body,
+                                                 bool gradients, bool explain);
+};
+
+// Whether a fresh Gauss–Newton linearisation needs the engine's explain output (girth hulls).
+bool wantsExplain(const std::vector<Request>& requests, const RefineOptions& options);
+
+// Girth geometry (refine_girth.cpp).
+// The plane the engine cuts girth `m` with on `body` (false for other kinds / missing landmarks).
+bool girthPlaneOf(const MeasurementSet& set, const MeasurementDefinition& m, const Mesh& body,
+                  geometry::Plane& plane);
+// The engine's hull (explain points and plane) as cut edges (a, b, t), by cutting the same plane.
+std::vector<geometry::CutPoint> hullCutPoints(const HalfedgeMesh& topology, const Mesh& body,
+                                              const MeasurementExplain& explain);
+// Appends to `g` the derivative of the girth through the motion of its plane (hull membership
+// frozen); false when it cannot (then `g` is unchanged).
+bool addPlaneMotion(const MeasurementSet& set, const MeasurementDefinition& m, const Mesh& body,
+                    const std::vector<geometry::CutPoint>& hull, SparseGradient& g);
+// The hull's edges cut by the plane the landmarks place on `body`: the function whose gradient
+// is the engine's girth gradient plus addPlaneMotion (tests check one against the other).
+double planeFollowingPerimeter(const MeasurementSet& set, const MeasurementDefinition& m,
+                               const Mesh& body, const std::vector<geometry::CutPoint>& hull);
+
+// The solvers. `start` is checked and `startMeasured` holds its measurements (with gradients for
+// Gauss–Newton). Each returns the final mesh with its values re-measured by the same engine and
+// leaves the bookkeeping (per-measurement report, statistics) to the driver.
+struct SolverOutput {
+  Mesh mesh;
+  std::vector<double> values;
+  int iterations = 0;
+  RefineStop stop = RefineStop::kIterationLimit;
+  bool capped = false;
+  std::vector<double> history;
+  double measureMs = 0;
+};
+SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
+                               std::vector<MeasurementResult> startMeasured,
+                               const std::vector<Request>& requests, const RefineOptions& options,
+                               const Clock& clock);
+SolverOutput refinePaperLbfgs(const Refiner::Impl& impl, const Mesh& start,
+                              std::vector<MeasurementResult> startMeasured,
+                              const std::vector<Request>& requests, const RefineOptions& options,
+                              const Clock& clock);
+
+}  // namespace refine_detail
+}  // namespace bodyfit

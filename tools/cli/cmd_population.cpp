@@ -1,0 +1,160 @@
+// `bodyfit population`: the ANSUR-matched training population of one sex (population.h).
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "cli/commands.h"
+#include "io/file_io.h"
+#include "population/population.h"
+
+namespace bodyfit::cli {
+namespace {
+
+// A non-negative integer option, or InvalidArgument naming it.
+Result<long long> integerOption(const Args& args, const std::string& name, long long fallback) {
+  if (!args.has(name)) return fallback;
+  const std::string text = args.get(name);
+  char* end = nullptr;
+  const long long v = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end != 0 || v < 0)
+    return Status(ErrorCode::kInvalidArgument,
+                  "--" + name + " must be a non-negative integer, got '" + text + "'");
+  return v;
+}
+
+Result<double> numberOption(const Args& args, const std::string& name, double fallback) {
+  if (!args.has(name)) return fallback;
+  const std::string text = args.get(name);
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != 0)
+    return Status(ErrorCode::kInvalidArgument,
+                  "--" + name + " must be a number, got '" + text + "'");
+  return v;
+}
+
+}  // namespace
+
+int runPopulation(const Args& args) {
+  using namespace bodyfit::population;
+  const std::string sex = args.get("sex");
+  if (sex != "female" && sex != "male")
+    return fail(args.command, Status(ErrorCode::kInvalidArgument, "--sex female|male is required"));
+  if (!args.has("out"))
+    return fail(args.command, Status(ErrorCode::kInvalidArgument, "--out FILE is required"));
+  PopulationOptions options;
+  auto n = integerOption(args, "n", static_cast<long long>(options.n));
+  auto seed = integerOption(args, "seed", static_cast<long long>(options.seed));
+  auto threads = integerOption(args, "threads", options.threads);
+  auto pilot = integerOption(args, "pilot", static_cast<long long>(options.pilot));
+  auto restarts = integerOption(args, "restarts", options.restarts);
+  auto iterations = integerOption(args, "max-iterations", options.maxIterations);
+  auto check = integerOption(args, "check-intersections", options.checkIntersections ? 1 : 0);
+  auto prior = numberOption(args, "prior", options.priorWeight);
+  auto accept = numberOption(args, "accept", options.acceptSd);
+  for (const Status* s :
+       {&n.status(), &seed.status(), &threads.status(), &pilot.status(), &restarts.status(),
+        &iterations.status(), &check.status(), &prior.status(), &accept.status()})
+    if (!s->isOk()) return fail(args.command, *s);
+  options.n = static_cast<std::size_t>(n.value());
+  options.seed = static_cast<uint64_t>(seed.value());
+  options.threads = static_cast<int>(threads.value());
+  options.pilot = static_cast<std::size_t>(pilot.value());
+  options.restarts = static_cast<int>(restarts.value());
+  options.maxIterations = static_cast<int>(iterations.value());
+  options.checkIntersections = check.value() != 0;
+  options.priorWeight = prior.value();
+  options.acceptSd = accept.value();
+  const std::string solver = args.get("solver", "lm");
+  if (solver != "lm" && solver != "lbfgsb")
+    return fail(args.command, Status(ErrorCode::kInvalidArgument, "--solver lm|lbfgsb"));
+  options.solver = solver == "lm" ? Solver::kLevenbergMarquardt : Solver::kLbfgsb;
+  const std::string mass = args.get("mass", "fit");
+  if (mass != "fit" && mass != "calibrate")
+    return fail(args.command, Status(ErrorCode::kInvalidArgument, "--mass fit|calibrate"));
+  options.mass = mass == "fit" ? MassMode::kFit : MassMode::kCalibrate;
+
+  if (args.has("unfitted")) {  // comma-separated, or "none"
+    options.unfitted.clear();
+    const std::string list = args.get("unfitted");
+    for (std::size_t a = 0, b = 0; a < list.size(); a = b + 1) {
+      b = std::min(list.find(',', a), list.size());
+      if (b > a && list.substr(a, b - a) != "none")
+        options.unfitted.push_back(list.substr(a, b - a));
+    }
+  }
+  const std::string extra = args.get("extra-sliders");
+  for (std::size_t a = 0, b = 0; a < extra.size(); a = b + 1) {
+    b = std::min(extra.find(',', a), extra.size());
+    if (b > a) options.extraSliders.push_back(extra.substr(a, b - a));
+  }
+  auto statsText = io::readTextFile(args.get("ansur-stats", "data/ansur2_stats.json"));
+  if (!statsText.isOk()) return fail(args.command, statsText.status());
+  auto stats = parseAnsurStats(statsText.value(), sex);
+  if (!stats.isOk()) return fail(args.command, stats.status());
+  auto basis = loadBasis(args);
+  if (!basis.isOk()) return fail(args.command, basis.status());
+  auto set = loadDefinitions(args);
+  if (!set.isOk()) return fail(args.command, set.status());
+  auto measurer = Measurer::create(basis.value().templateMesh(), set.value());
+  if (!measurer.isOk()) return fail(args.command, measurer.status());
+
+  options.progress = [](std::size_t done, std::size_t total) {
+    if (done % 100 == 0 || done == total) std::fprintf(stderr, "\r  %zu / %zu fits", done, total);
+  };
+  auto pop = buildPopulation(basis.value(), measurer.value(), stats.value(), options);
+  std::fprintf(stderr, "\n");
+  if (!pop.isOk()) return fail(args.command, pop.status());
+  const Population& p = pop.value();
+  const std::string out = args.get("out");
+  if (Status s = io::writeTextFile(out, toJson(p)); !s.isOk()) return fail(args.command, s);
+
+  // Fit statistics over the kept bodies.
+  double iterationsSum = 0, evaluationsSum = 0, maxResidual = 0, rmsSum = 0;
+  int iterationsMax = 0, restarted = 0;
+  for (const PopulationBody& b : p.bodies) {
+    iterationsSum += b.fit.iterations;
+    iterationsMax = std::max(iterationsMax, b.fit.iterations);
+    evaluationsSum += b.fit.evaluations;
+    maxResidual = std::max(maxResidual, b.fit.maxResidualSd);
+    rmsSum += b.fit.rmsResidualSd;
+    restarted += b.fit.starts > 1;
+  }
+  const double k = std::max<double>(1.0, static_cast<double>(p.bodies.size()));
+  std::printf("population %s: %s, %zu bodies kept of %zu candidates (seed %llu)\n", sex.c_str(),
+              out.c_str(), p.bodies.size(), p.candidates, static_cast<unsigned long long>(p.seed));
+  std::printf(
+      "fits: %s, %zu sliders; per kept body %.1f iterations (max %d), %.1f evaluations, "
+      "%d needed a restart; residual rms %.4f SD mean, max %.4f SD\n",
+      options.solver == Solver::kLevenbergMarquardt ? "bounded LM" : "L-BFGS-B", p.sliders.size(),
+      iterationsSum / k, iterationsMax, evaluationsSum / k, restarted, rmsSum / k, maxResidual);
+  std::printf(
+      "dropped: %zu failed fits (max |residual| >= %.3g SD after %d restarts), %zu "
+      "self-intersecting (flipped %zu, midline %zu, arm inside %zu, triangle pairs %zu)\n",
+      p.failedFits, options.acceptSd, options.restarts, p.selfIntersecting, p.flippedBodies,
+      p.midlineBodies, p.armInsideBodies, p.intersectingBodies);
+  if (!p.failedResidualsSd.empty()) {
+    std::vector<double> f = p.failedResidualsSd;
+    std::sort(f.begin(), f.end());
+    std::printf("failed fits' max |residual|: median %.3f SD, max %.3f SD\n", f[f.size() / 2],
+                f.back());
+  }
+  const double fits = static_cast<double>(p.candidates);
+  std::printf(
+      "time: %.1f s wall on %d threads (%.3f s CPU per fit, %.1f fits/s; "
+      "self-intersection check %.1f ms per body)\n",
+      p.totalSeconds, options.threads, p.fitSeconds / std::max(1.0, fits),
+      fits / std::max(1e-9, p.totalSeconds),
+      1000 * p.checkSeconds / std::max(1.0, fits - p.failedFits));
+  std::printf(
+      "density: %.2f kg/m^3 from %zu shape-only fits (%s); rho*V - mass: mean %+.3f kg, "
+      "SD %.3f kg, max |.| %.3f kg\n",
+      p.density.densityKgPerM3, p.density.bodies,
+      options.mass == MassMode::kFit ? "pilot; mass then fitted" : "the population",
+      p.density.meanResidualKg, p.density.sdResidualKg, p.density.maxAbsResidualKg);
+  std::printf("\n%s", formatComparison(compare(p, stats.value())).c_str());
+  return 0;
+}
+
+}  // namespace bodyfit::cli

@@ -1,0 +1,988 @@
+// The ANSUR-matched training population (population.h). Bounded Levenberg–Marquardt: Moré, "The
+// Levenberg-Marquardt algorithm: implementation and theory", Numerical Analysis 1977, with the
+// bounds handled by projection and an active set (variables at a bound whose gradient points
+// outwards are held), as in Kanzow, Yamashita & Fukushima, JCAM 172 (2004).
+#include "population/population.h"
+
+#include <LBFGSB.h>
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "bodyfit/body_jacobian.h"
+#include "population/self_intersection.h"
+
+namespace bodyfit::population {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using nlohmann::json;
+using nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// splitmix64 (Steele, Lea & Flood 2014): seeds per candidate from (seed, sex, stream, index).
+uint64_t splitmix(uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+uint64_t candidateSeed(uint64_t seed, const std::string& sex, uint64_t stream, uint64_t index) {
+  uint64_t h = splitmix(seed);
+  for (char c : sex) h = splitmix(h ^ static_cast<unsigned char>(c));
+  return splitmix(splitmix(h ^ stream) ^ index);
+}
+
+// xoshiro256** (Blackman & Vigna 2018) and Box–Muller: the same numbers with every standard
+// library (std::normal_distribution is implementation-defined).
+class Rng {
+ public:
+  explicit Rng(uint64_t seed) {
+    for (uint64_t& s : s_) s = seed = splitmix(seed);
+  }
+  uint64_t next() {
+    const uint64_t result = rotl(s_[1] * 5, 7) * 9;
+    const uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return result;
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double normal() {
+    const double u = 1.0 - uniform(), v = uniform();  // u ∈ (0, 1]
+    return std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * v);
+  }
+
+ private:
+  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  uint64_t s_[4];
+};
+
+constexpr uint64_t kPopulationStream = 1, kPilotStream = 2;
+constexpr double kAgeSliderMin = 0.5, kAgeSliderMax = 0.85;
+// The subject's age is drawn with its measurements, so the age slider is held near it (an age
+// slider free like the others drifted to the 0.85 bound, 70 years, in half the male fits: it was
+// used as one more shape knob).
+const double kAgePriorScale =
+    std::getenv("BODYFIT_AGE_SCALE") ? std::atof(std::getenv("BODYFIT_AGE_SCALE")) : 10;
+
+// MAKEHUMAN.md: age slider a ≥ 0.5 is 25 + 130 (a − 0.5) years.
+double ageSlider(double years) {
+  return std::clamp(0.5 + (years - 25) / 130, kAgeSliderMin, kAgeSliderMax);
+}
+
+double roundTo(double x, double step) { return std::round(x / step) * step; }
+
+// What the fit needs about the measurements it matches.
+struct Targets {
+  std::vector<int> measurerIndex;  // per fitted measurement
+  std::vector<double> sd;
+  std::vector<double> scale;  // value multiplier (body_mass: ρ / ρ of the definitions)
+};
+
+struct FitOutcome {
+  bool ok = false;  // a solution was computed (not: accepted)
+  VectorXd theta;
+  FitStats stats;
+};
+
+// One body's least-squares problem: residuals r = [(m(θ)·scale − t) / sd ; w (θ − θ0)].
+class Problem {
+ public:
+  Problem(const BodyJacobian& jac, const Measurer& measurer, const std::vector<double>& base,
+          const std::vector<uint32_t>& free, const Targets& targets, const VectorXd& target,
+          const VectorXd& prior, const VectorXd& priorWeight)
+      : jac_(jac),
+        measurer_(measurer),
+        base_(base),
+        free_(free),
+        targets_(targets),
+        target_(target),
+        prior_(prior),
+        w_(priorWeight) {}
+
+  std::size_t measurements() const { return targets_.measurerIndex.size(); }
+  std::size_t parameters() const { return free_.size(); }
+  int evaluations() const { return evaluations_; }
+
+  // Residuals and Jacobian at θ (right-hand columns); with `leftOf`, also the left-hand
+  // columns of those variables in *Jleft. False when the body cannot be measured.
+  bool evaluate(const VectorXd& theta, VectorXd& r, MatrixXd& J,
+                const std::vector<Eigen::Index>* leftOf = nullptr, MatrixXd* Jleft = nullptr) {
+    ++evaluations_;
+    std::vector<double> s = base_;
+    for (std::size_t k = 0; k < free_.size(); ++k)
+      s[free_[k]] = theta[static_cast<Eigen::Index>(k)];
+    std::vector<uint32_t> columns = free_;
+    std::vector<bool> left(free_.size(), false);
+    if (leftOf)
+      for (Eigen::Index k : *leftOf) {
+        columns.push_back(free_[k]);
+        left.push_back(true);
+      }
+    auto mj = jac_.measurementJacobian(measurer_, s, columns,
+                                       BodyJacobian::GirthGradient::kMovingCut, &left);
+    if (!mj.isOk()) return false;
+    const Eigen::Index m = static_cast<Eigen::Index>(measurements());
+    const Eigen::Index n = static_cast<Eigen::Index>(parameters());
+    const Eigen::Index e = leftOf ? static_cast<Eigen::Index>(leftOf->size()) : 0;
+    r.resize(m + n);
+    J.setZero(m + n, n);
+    if (Jleft) Jleft->setZero(m + n, e);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const int row = targets_.measurerIndex[i];
+      const double k = targets_.scale[i] / targets_.sd[i];
+      r[i] = (mj.value().values[row] * targets_.scale[i] - target_[i]) / targets_.sd[i];
+      J.row(i) = k * mj.value().jacobian.row(row).head(n);
+      if (Jleft && e > 0) Jleft->row(i) = k * mj.value().jacobian.row(row).tail(e);
+    }
+    r.tail(n) = w_.cwiseProduct(theta - prior_);
+    J.bottomRows(n).diagonal() = w_;
+    if (Jleft)
+      for (Eigen::Index q = 0; q < e; ++q) (*Jleft)(m + (*leftOf)[q], q) = w_[(*leftOf)[q]];
+    return true;
+  }
+
+  double maxMeasurementResidual(const VectorXd& r) const {
+    return r.head(static_cast<Eigen::Index>(measurements())).cwiseAbs().maxCoeff();
+  }
+
+ private:
+  const BodyJacobian& jac_;
+  const Measurer& measurer_;
+  const std::vector<double>& base_;
+  const std::vector<uint32_t>& free_;
+  const Targets& targets_;
+  const VectorXd& target_;
+  const VectorXd& prior_;
+  VectorXd w_;
+  int evaluations_ = 0;
+};
+
+VectorXd clampTo(const VectorXd& x, const VectorXd& lo, const VectorXd& hi) {
+  return x.cwiseMax(lo).cwiseMin(hi);
+}
+
+// Bounded Levenberg–Marquardt with kinks as breakpoints. Between two kinks (or a kink and a
+// bound) every residual is smooth, so each variable is confined to its current piece in a step,
+// like a bound, and a step that would cross a kink stops on it. A variable on a kink moves to
+// the side whose one-sided derivative says the cost decreases there (right first, then left), or
+// is held on the kink when neither does (a V-shaped minimum along it). Without this the
+// right-hand Jacobian mispredicts every step that leaves a kink to the left, and the damping
+// runs away (it did: stalls at 0.1–0.2 SD).
+bool solveLm(Problem& problem, VectorXd theta, const VectorXd& lo, const VectorXd& hi,
+             const std::vector<std::vector<double>>& kinks, int maxIterations, double acceptSd,
+             VectorXd& outTheta, VectorXd& outR, int& iterations) {
+  const Eigen::Index n = theta.size();
+  theta = clampTo(theta, lo, hi);
+  auto onKink = [&](const VectorXd& x) {
+    std::vector<Eigen::Index> at;
+    for (Eigen::Index k = 0; k < n; ++k)
+      for (double kink : kinks[k])
+        if (x[k] == kink && kink > lo[k] && kink < hi[k]) at.push_back(k);
+    return at;
+  };
+  VectorXd r, rNew;
+  MatrixXd J, JNew, Jl, JlNew;
+  std::vector<Eigen::Index> at = onKink(theta), atNew;
+  if (!problem.evaluate(theta, r, J, &at, &Jl)) return false;
+  double cost = 0.5 * r.squaredNorm();
+  double lambda = 1e-3;
+  VectorXd pieceLo(n), pieceHi(n);
+  for (iterations = 0; iterations < maxIterations;) {
+    ++iterations;
+    // Pieces and the columns that describe them.
+    MatrixXd Jp = J;
+    std::vector<bool> held(n, false);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      pieceLo[k] = lo[k];
+      pieceHi[k] = hi[k];
+      for (double kink : kinks[k]) {
+        if (kink <= lo[k] || kink >= hi[k]) continue;
+        if (kink <= theta[k]) pieceLo[k] = std::max(pieceLo[k], kink);
+        if (kink >= theta[k]) pieceHi[k] = std::min(pieceHi[k], kink);
+      }
+    }
+    for (std::size_t q = 0; q < at.size(); ++q) {
+      const Eigen::Index k = at[q];
+      const double right = J.col(k).dot(r), left = Jl.col(static_cast<Eigen::Index>(q)).dot(r);
+      double nextHi = hi[k], nextLo = lo[k];
+      for (double kink : kinks[k]) {
+        if (kink > theta[k] && kink < nextHi) nextHi = kink;
+        if (kink < theta[k] && kink > nextLo) nextLo = kink;
+      }
+      if (right < 0) {
+        pieceLo[k] = theta[k], pieceHi[k] = nextHi;
+      } else if (left > 0) {
+        pieceLo[k] = nextLo, pieceHi[k] = theta[k];
+        Jp.col(k) = Jl.col(static_cast<Eigen::Index>(q));
+      } else {
+        held[k] = true;
+      }
+    }
+    const VectorXd g = Jp.transpose() * r;
+    const MatrixXd H = Jp.transpose() * Jp;
+    std::vector<Eigen::Index> freeIdx;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const bool atLo = theta[k] <= pieceLo[k] && g[k] > 0;
+      const bool atHi = theta[k] >= pieceHi[k] && g[k] < 0;
+      if (!atLo && !atHi && !held[k]) freeIdx.push_back(k);
+    }
+    bool accepted = false;
+    double decrease = 0;
+    const auto f = static_cast<Eigen::Index>(freeIdx.size());
+    while (!accepted && lambda < 1e10 && f > 0) {
+      // Damped Gauss–Newton step on the free variables; a variable that would leave its piece
+      // stops on the piece's end and the rest is re-solved with it fixed there, so one
+      // iteration lands on the right face of the box instead of discovering it bound by bound.
+      VectorXd step = VectorXd::Zero(n);
+      std::vector<Eigen::Index> live = freeIdx;
+      for (int pass = 0; pass < 8 && !live.empty(); ++pass) {
+        const auto q = static_cast<Eigen::Index>(live.size());
+        MatrixXd A(q, q);
+        VectorXd b(q);
+        for (Eigen::Index a = 0; a < q; ++a) {
+          b[a] = -g[live[a]] - H.row(live[a]).dot(step);
+          for (Eigen::Index c = 0; c < q; ++c) A(a, c) = H(live[a], live[c]);
+          A(a, a) += lambda * std::max(H(live[a], live[a]), 1e-6);
+        }
+        const VectorXd d = A.ldlt().solve(b);
+        std::vector<Eigen::Index> keep;
+        for (Eigen::Index a = 0; a < q; ++a) {
+          const Eigen::Index k = live[a];
+          const double x = theta[k] + d[a];
+          if (x < pieceLo[k] || x > pieceHi[k]) {
+            step[k] = std::clamp(x, pieceLo[k], pieceHi[k]) - theta[k];
+          } else {
+            keep.push_back(k);
+          }
+        }
+        if (keep.size() == live.size()) {
+          for (Eigen::Index a = 0; a < q; ++a) step[live[a]] = d[a];
+          break;
+        }
+        live = keep;
+        if (pass == 7)  // give up refining: take the projected step for the rest
+          for (Eigen::Index k : live) step[k] = 0;
+      }
+      const VectorXd trial = clampTo(theta + step, pieceLo, pieceHi);
+      const VectorXd actual = trial - theta;
+      if (actual.cwiseAbs().maxCoeff() < 1e-12) break;
+      atNew = onKink(trial);
+      if (problem.evaluate(trial, rNew, JNew, &atNew, &JlNew)) {
+        const double newCost = 0.5 * rNew.squaredNorm();
+        const double predicted = -(g.dot(actual) + 0.5 * actual.dot(H * actual));
+        if (newCost < cost) {
+          const double rho = predicted > 0 ? (cost - newCost) / predicted : 0;
+          decrease = cost - newCost;
+          theta = trial;
+          r.swap(rNew);
+          J.swap(JNew);
+          Jl.swap(JlNew);
+          at.swap(atNew);
+          cost = newCost;
+          accepted = true;
+          lambda *= rho > 0.75 ? 0.2 : rho > 0.25 ? 0.5 : 2.0;
+          lambda = std::max(lambda, 1e-9);
+          break;
+        }
+      }
+      lambda *= 8;
+    }
+    if (std::getenv("BODYFIT_POP_DEBUG"))
+      std::fprintf(stderr, "it %d cost %.6g max %.4f lambda %.3g free %zu onkink %zu\n", iterations,
+                   cost, problem.maxMeasurementResidual(r), lambda, freeIdx.size(), at.size());
+    if (!accepted) break;
+    // Done when the measurements are met well inside the acceptance threshold and the cost
+    // (by then mostly the prior's pull) barely moves, or when nothing decreases any more.
+    const double worst = problem.maxMeasurementResidual(r);
+    if (worst < 0.2 * acceptSd && decrease < 1e-2 * cost) break;
+    if (decrease < 1e-9 * cost + 1e-14) break;
+  }
+  if (std::getenv("BODYFIT_POP_DEBUG")) {
+    std::fprintf(stderr, "residuals:");
+    for (Eigen::Index i = 0; i < r.size(); ++i) std::fprintf(stderr, " %.3f", r[i]);
+    std::fprintf(stderr, "\ntheta:");
+    for (Eigen::Index i = 0; i < theta.size(); ++i) std::fprintf(stderr, " %.3f", theta[i]);
+    std::fprintf(stderr, "\n");
+  }
+  outTheta = theta;
+  outR = r;
+  return true;
+}
+
+// L-BFGS-B (LBFGSpp) on ½‖r‖², gradient Jᵀr.
+bool solveLbfgsb(Problem& problem, VectorXd theta, const VectorXd& lo, const VectorXd& hi,
+                 int maxIterations, VectorXd& outTheta, VectorXd& outR, int& iterations) {
+  LBFGSpp::LBFGSBParam<double> param;
+  param.m = 10;
+  param.epsilon = 1e-7;
+  param.epsilon_rel = 1e-7;
+  param.max_iterations = maxIterations;
+  param.max_linesearch = 40;
+  LBFGSpp::LBFGSBSolver<double> solver(param);
+  bool failed = false;
+  VectorXd r;
+  MatrixXd J;
+  auto f = [&](const VectorXd& x, VectorXd& grad) {
+    if (!problem.evaluate(x, r, J)) {
+      failed = true;
+      grad = VectorXd::Zero(x.size());
+      return 1e30;
+    }
+    grad = J.transpose() * r;
+    return 0.5 * r.squaredNorm();
+  };
+  theta = clampTo(theta, lo, hi);
+  double fx = 0;
+  try {
+    iterations = solver.minimize(f, theta, fx, lo, hi);
+  } catch (const std::exception&) {
+    // Line search failures end the run where it is (theta holds the last accepted point).
+    iterations = maxIterations;
+  }
+  if (!problem.evaluate(theta, r, J) || failed) return false;
+  outTheta = theta;
+  outR = r;
+  return true;
+}
+
+struct FitContext {
+  const BodyJacobian* jac;
+  const Measurer* measurer;
+  std::vector<double> base;    // every slider: defaults + fixed
+  std::vector<uint32_t> free;  // slider indices
+  std::vector<SliderSpec> specs;
+  VectorXd lo, hi;
+  std::vector<std::vector<double>> kinks;  // per free slider
+  const PopulationOptions* options;
+  // Warm start: θ ≈ Bᵀ [standardised draw; 1], a ridge regression on the pilot's fits (empty:
+  // start from the prior).
+  MatrixXd warm;
+  VectorXd priorWeight;  // per free slider
+};
+
+FitOutcome fitOne(const FitContext& ctx, const Targets& targets, const VectorXd& target,
+                  const VectorXd& prior, const VectorXd& features, Rng& rng) {
+  const auto t0 = Clock::now();
+  Problem problem(*ctx.jac, *ctx.measurer, ctx.base, ctx.free, targets, target, prior,
+                  ctx.priorWeight);
+  FitOutcome best;
+  double bestMax = std::numeric_limits<double>::infinity();
+  VectorXd bestR;
+  for (int start = 0; start <= ctx.options->restarts; ++start) {
+    // Start 0: the warm start if there is one, else the prior; then the prior (cold); then
+    // perturbed priors: within ±0.3 (macros ±0.15), in bounds.
+    const bool warm = ctx.warm.size() > 0;
+    VectorXd theta0 = prior;
+    if (start == 0 && warm) theta0 = clampTo(ctx.warm.transpose() * features, ctx.lo, ctx.hi);
+    if (start >= (warm ? 2 : 1))
+      for (Eigen::Index k = 0; k < theta0.size(); ++k) {
+        const double span = ctx.specs[k].hi - ctx.specs[k].lo <= 1.0 ? 0.15 : 0.3;
+        theta0[k] += span * (2 * rng.uniform() - 1);
+      }
+    VectorXd theta, r;
+    int iterations = 0;
+    const bool ok =
+        ctx.options->solver == Solver::kLevenbergMarquardt
+            ? solveLm(problem, theta0, ctx.lo, ctx.hi, ctx.kinks, ctx.options->maxIterations,
+                      ctx.options->acceptSd, theta, r, iterations)
+            : solveLbfgsb(problem, theta0, ctx.lo, ctx.hi, ctx.options->maxIterations, theta, r,
+                          iterations);
+    best.stats.iterations += iterations;
+    best.stats.starts = start + 1;
+    if (!ok) continue;
+    const double worst = problem.maxMeasurementResidual(r);
+    if (worst < bestMax) {
+      bestMax = worst;
+      best.theta = theta;
+      best.ok = true;
+      bestR = r;
+    }
+    if (bestMax < ctx.options->acceptSd) break;
+  }
+  best.stats.evaluations = problem.evaluations();
+  if (best.ok) {
+    best.stats.maxResidualSd = bestMax;
+    const auto m = static_cast<Eigen::Index>(problem.measurements());
+    best.stats.rmsResidualSd = std::sqrt(bestR.head(m).squaredNorm() / static_cast<double>(m));
+  }
+  best.stats.seconds = secondsSince(t0);
+  return best;
+}
+
+// Runs fn(i) for i in [begin, end) on `threads` threads.
+void parallelFor(std::size_t begin, std::size_t end, int threads,
+                 const std::function<void(std::size_t)>& fn) {
+  std::atomic<std::size_t> next{begin};
+  auto worker = [&] {
+    for (std::size_t i; (i = next.fetch_add(1)) < end;) fn(i);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::max(1, threads); ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+}
+
+struct Candidate {
+  PopulationBody body;
+  VectorXd features;    // standardised draw (measurements, age) and 1
+  bool fitted = false;  // accepted fit
+  bool intersects = false;
+  SelfIntersectionReport report;
+  double checkSeconds = 0;
+};
+
+}  // namespace
+
+int AnsurStats::indexOf(const std::string& name) const {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+Result<AnsurStats> parseAnsurStats(const std::string& jsonText, const std::string& sex) {
+  auto bad = [](const std::string& what) {
+    return Status(ErrorCode::kModelFormat, "ANSUR statistics: " + what);
+  };
+  const json doc = json::parse(jsonText, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded() || !doc.is_object()) return bad("not JSON");
+  if (!doc.contains("variables") || !doc["variables"].is_array()) return bad("no 'variables'");
+  if (!doc.contains("sexes") || !doc["sexes"].is_object()) return bad("no 'sexes'");
+  if (!doc["sexes"].contains(sex))
+    return Status(ErrorCode::kInvalidArgument, "ANSUR statistics have no sex '" + sex + "'");
+  AnsurStats stats;
+  stats.sex = sex;
+  if (doc.contains("attribution") && doc["attribution"].is_string())
+    stats.attribution = doc["attribution"].get<std::string>();
+  for (const json& v : doc["variables"]) {
+    if (!v.is_object() || !v.contains("name") || !v["name"].is_string())
+      return bad("a variable without a name");
+    stats.names.push_back(v["name"].get<std::string>());
+  }
+  const json& s = doc["sexes"][sex];
+  const auto n = static_cast<Eigen::Index>(stats.names.size());
+  stats.mean.resize(n);
+  stats.sd.resize(n);
+  if (!s.contains("measurements") || !s["measurements"].is_object())
+    return bad(sex + " has no 'measurements'");
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::string& name = stats.names[i];
+    const json& m = s["measurements"].contains(name) ? s["measurements"][name] : json();
+    if (!m.is_object() || !m.contains("mean") || !m["mean"].is_number() || !m.contains("sd") ||
+        !m["sd"].is_number())
+      return bad(sex + " lacks mean / sd of '" + name + "'");
+    stats.mean[i] = m["mean"].get<double>();
+    stats.sd[i] = m["sd"].get<double>();
+  }
+  auto matrix = [&](const char* key, MatrixXd& out) -> Status {
+    if (!s.contains(key) || !s[key].is_array() || s[key].size() != stats.names.size())
+      return bad(sex + " '" + key + "' is not a " + std::to_string(n) + "-row matrix");
+    out.resize(n, n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const json& row = s[key][i];
+      if (!row.is_array() || row.size() != stats.names.size())
+        return bad(sex + " '" + key + "' row " + std::to_string(i) + " has the wrong length");
+      for (Eigen::Index j = 0; j < n; ++j) {
+        if (!row[j].is_number()) return bad(sex + " '" + key + "' has a non-number");
+        out(i, j) = row[j].get<double>();
+      }
+    }
+    return Status::ok();
+  };
+  BODYFIT_RETURN_IF_ERROR(matrix("covariance", stats.covariance));
+  BODYFIT_RETURN_IF_ERROR(matrix("correlation", stats.correlation));
+  return stats;
+}
+
+std::vector<SliderSpec> freeSliders(const std::string& sex) {
+  std::vector<SliderSpec> s = {
+      {"age", kAgeSliderMin, kAgeSliderMax, 0.5, kAgePriorScale},
+      {"muscle", 0, 1, 0.5},
+      {"weight", 0, 1, 0.5},
+      {"height", 0, 1, 0.5},
+      {"proportions", 0, 1, 0.5},
+  };
+  if (sex == "female") s.push_back({"breastsize", 0, 1, 0.5});
+  // The 20 measure-* modifiers; waist-to-hip near −1 draws a belt-like groove (POPULATION.md 5).
+  for (const char* m :
+       {"measure-neckcirc",       "measure-neckheight",     "measure-upperarm",
+        "measure-upperarmlenght", "measure-lowerarmlenght", "measure-wrist",
+        "measure-frontchest",     "measure-bust",           "measure-underbust",
+        "measure-waist",          "measure-napetowaist",    "measure-waisttohip",
+        "measure-shoulder",       "measure-hips",           "measure-upperlegheight",
+        "measure-thighcirc",      "measure-lowerlegheight", "measure-calf",
+        "measure-kneecirc",       "measure-ankle"}) {
+    const bool waistToHip = std::string(m) == "measure-waisttohip";
+    s.push_back({m, waistToHip ? -0.5 : -1.0, waistToHip ? 0.5 : 1.0, 0});
+  }
+  // POPULATION.md's shape sliders, plus (measured, not in the prototype's list) the vertical
+  // scales of torso, hips and neck, the hip height, the back and chest muscles and the shoulder
+  // muscle: this catalogue fits 20 measurements, not 12, and without them 11 % of female fits
+  // stayed above 0.05 SD (cervicale / crotch heights, crotch length and shoulder girth held by
+  // bounds); with them 2 %.
+  for (const char* m :
+       {"torso-scale-depth", "torso-scale-horiz", "torso-vshape", "hip-scale-depth",
+        "hip-scale-horiz", "stomach-pregnant", "buttocks-volume", "upperleg", "lowerleg",
+        "stomach-navel-in-out", "stomach-navel-down-up", "hip-waist", "torso-scale-vert",
+        "hip-scale-vert", "neck-scale-vert", "hip-trans-down-up", "torso-muscle-dorsi",
+        "torso-muscle-pectoral", "upperarm-shoulder-muscle"})
+    s.push_back({m, -1, 1, 0});
+  return s;
+}
+
+SliderValues fixedSliders(const std::string& sex) {
+  return {{"gender", sex == "male" ? 1.0 : 0.0}};
+}
+
+SliderValues bodySliders(const Population& population, std::size_t i) {
+  SliderValues values = population.fixed;
+  const PopulationBody& b = population.bodies[i];
+  for (std::size_t k = 0; k < population.sliders.size(); ++k)
+    values[population.sliders[k].name] = b.sliders[k];
+  return values;
+}
+
+Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measurer,
+                                   const AnsurStats& stats, const PopulationOptions& options) {
+  const auto tStart = Clock::now();
+  if (options.n == 0 || options.threads < 1 || !(options.priorWeight >= 0) ||
+      !(options.acceptSd > 0) || options.restarts < 0 || options.maxIterations < 1)
+    return Status(ErrorCode::kInvalidArgument,
+                  "population: n, threads and maxIterations must be ≥ 1, restarts ≥ 0, "
+                  "priorWeight ≥ 0, acceptSd > 0");
+  BODYFIT_ASSIGN_OR_RETURN(BodyJacobian jac, BodyJacobian::create(basis));
+  BODYFIT_ASSIGN_OR_RETURN(
+      SelfIntersectionChecker checker,
+      SelfIntersectionChecker::create(basis.templateMesh(), measurer.definitions()));
+  Population pop;
+  pop.sex = stats.sex;
+  pop.seed = options.seed;
+  pop.options = options;
+  pop.options.progress = nullptr;
+  pop.sliders = freeSliders(stats.sex);
+  for (const std::string& extra : options.extraSliders) pop.sliders.push_back({extra, -1, 1, 0});
+  pop.fixed = fixedSliders(stats.sex);
+
+  // Sampled variables: every ANSUR measurement the measurer has, then age.
+  std::vector<int> sampled;  // indices into stats
+  std::vector<int> measurerIndex;
+  int bodyMass = -1;
+  for (std::size_t i = 0; i < stats.names.size(); ++i) {
+    if (stats.names[i] == "age") continue;
+    const int m = measurer.indexOf(stats.names[i]);
+    if (m < 0)
+      return Status(
+          ErrorCode::kInvalidArgument,
+          "population: the measurement definitions lack ANSUR's '" + stats.names[i] + "'");
+    if (stats.names[i] == "body_mass") bodyMass = static_cast<int>(pop.measurementNames.size());
+    sampled.push_back(static_cast<int>(i));
+    measurerIndex.push_back(m);
+    pop.measurementNames.push_back(stats.names[i]);
+  }
+  std::vector<bool> fitted(pop.measurementNames.size(), true);
+  for (const std::string& name : options.unfitted) {
+    auto it = std::find(pop.measurementNames.begin(), pop.measurementNames.end(), name);
+    if (it == pop.measurementNames.end())
+      return Status(ErrorCode::kInvalidArgument,
+                    "population: cannot leave out '" + name + "': not an ANSUR measurement");
+    fitted[it - pop.measurementNames.begin()] = false;
+  }
+  const int ageIndex = stats.indexOf("age");
+  if (bodyMass < 0 || ageIndex < 0)
+    return Status(ErrorCode::kInvalidArgument, "population: ANSUR statistics lack body_mass / age");
+  sampled.push_back(ageIndex);
+  const auto dims = static_cast<Eigen::Index>(sampled.size());
+  MatrixXd cov(dims, dims);
+  VectorXd mu(dims);
+  for (Eigen::Index a = 0; a < dims; ++a) {
+    mu[a] = stats.mean[sampled[a]];
+    for (Eigen::Index b = 0; b < dims; ++b) cov(a, b) = stats.covariance(sampled[a], sampled[b]);
+  }
+  Eigen::LLT<MatrixXd> llt(cov);
+  if (llt.info() != Eigen::Success)
+    return Status(ErrorCode::kInvalidArgument,
+                  "population: the ANSUR covariance is not positive "
+                  "definite");
+  const MatrixXd L = llt.matrixL();
+  const double massDefinitionDensity =
+      measurer.definitions().measurements[measurerIndex[bodyMass]].densityKgPerM3;
+
+  // Fit context.
+  FitContext ctx;
+  ctx.jac = &jac;
+  ctx.measurer = &measurer;
+  BODYFIT_ASSIGN_OR_RETURN(ctx.base, jac.sliderVector(pop.fixed));
+  ctx.specs = pop.sliders;
+  ctx.options = &options;
+  const auto n = static_cast<Eigen::Index>(pop.sliders.size());
+  ctx.lo.resize(n);
+  ctx.priorWeight.resize(n);
+  ctx.hi.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const int j = jac.sliderIndex(pop.sliders[k].name);
+    if (j < 0)
+      return Status(ErrorCode::kInvalidArgument,
+                    "population: the basis has no slider '" + pop.sliders[k].name + "'");
+    ctx.free.push_back(static_cast<uint32_t>(j));
+    ctx.kinks.push_back(jac.kinks(static_cast<uint32_t>(j)));
+    ctx.priorWeight[k] = options.priorWeight * pop.sliders[k].priorScale;
+    ctx.lo[k] = pop.sliders[k].lo;
+    ctx.hi[k] = pop.sliders[k].hi;
+  }
+
+  auto makeTargets = [&](bool withMass, double density) {
+    Targets t;
+    for (std::size_t i = 0; i < measurerIndex.size(); ++i) {
+      const bool mass = static_cast<int>(i) == bodyMass;
+      if ((mass && !withMass) || !fitted[i]) continue;
+      t.measurerIndex.push_back(measurerIndex[i]);
+      t.sd.push_back(stats.sd[sampled[i]]);
+      t.scale.push_back(mass ? density / massDefinitionDensity : 1.0);
+    }
+    return t;
+  };
+
+  // One candidate: draw, fit, rebuild from rounded sliders, measure, check.
+  auto runCandidate = [&](uint64_t stream, std::size_t index, const Targets& targets, bool withMass,
+                          double density) {
+    Candidate c;
+    c.body.index = static_cast<uint32_t>(index);
+    c.body.seed = candidateSeed(options.seed, stats.sex, stream, index);
+    Rng rng(c.body.seed);
+    VectorXd z(dims);
+    for (Eigen::Index a = 0; a < dims; ++a) z[a] = rng.normal();
+    const VectorXd x = mu + L * z;
+    c.body.target.assign(x.data(), x.data() + dims - 1);
+    for (double& v : c.body.target) v = roundTo(v, 0.01);
+    c.body.target[bodyMass] = roundTo(x[bodyMass], 0.001);
+    c.body.ageYears = roundTo(x[dims - 1], 0.01);
+    VectorXd target(static_cast<Eigen::Index>(targets.measurerIndex.size()));
+    for (Eigen::Index i = 0, k = 0; i < dims - 1; ++i)
+      if ((withMass || i != bodyMass) && fitted[i]) target[k++] = c.body.target[i];
+    VectorXd prior(n);
+    for (Eigen::Index k = 0; k < n; ++k) prior[k] = pop.sliders[k].prior;
+    prior[0] = ageSlider(c.body.ageYears);  // freeSliders() starts with age
+    c.features.resize(dims + 1);
+    for (Eigen::Index a = 0; a < dims; ++a) c.features[a] = (x[a] - mu[a]) / std::sqrt(cov(a, a));
+    c.features[dims] = 1;
+    const FitOutcome fit = fitOne(ctx, targets, target, prior, c.features, rng);
+    c.body.fit = fit.stats;
+    if (!fit.ok) return c;
+    c.body.sliders.resize(n);
+    for (Eigen::Index k = 0; k < n; ++k)
+      c.body.sliders[k] = std::clamp(roundTo(fit.theta[k], 1e-6), ctx.lo[k], ctx.hi[k]);
+    // The stored body: what basis.build() gives for the stored (rounded) sliders.
+    SliderValues values = pop.fixed;
+    for (Eigen::Index k = 0; k < n; ++k) values[pop.sliders[k].name] = c.body.sliders[k];
+    auto mesh = basis.build(values);
+    if (!mesh.isOk()) return c;
+    auto measured = measurer.measure(mesh.value());
+    if (!measured.isOk()) return c;
+    c.body.achieved.resize(measurerIndex.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < measurerIndex.size(); ++i) {
+      const bool mass = static_cast<int>(i) == bodyMass;
+      const double v =
+          measured.value()[measurerIndex[i]] * (mass ? density / massDefinitionDensity : 1.0);
+      c.body.achieved[i] = roundTo(v, mass ? 0.001 : 0.01);
+      if ((!mass || withMass) && fitted[i])
+        worst = std::max(worst, std::abs(v - c.body.target[i]) / stats.sd[sampled[i]]);
+    }
+    c.body.fit.maxResidualSd = worst;
+    c.fitted = worst < options.acceptSd;
+    if (c.fitted && options.checkIntersections) {
+      const auto t0 = Clock::now();
+      c.report = checker.check(mesh.value());
+      c.checkSeconds = secondsSince(t0);
+      c.intersects = c.report.any();
+    }
+    return c;
+  };
+
+  std::mutex progressMutex;
+  std::size_t done = 0, total = 0;
+  auto runBatch = [&](uint64_t stream, std::size_t begin, std::size_t end, const Targets& targets,
+                      bool withMass, double density) {
+    std::vector<Candidate> out(end - begin);
+    total += end - begin;
+    parallelFor(begin, end, options.threads, [&](std::size_t i) {
+      out[i - begin] = runCandidate(stream, i, targets, withMass, density);
+      if (options.progress) {
+        std::lock_guard<std::mutex> lock(progressMutex);
+        options.progress(++done, total);
+      }
+    });
+    return out;
+  };
+
+  // Density: ρ = Σ V m / Σ V² over shape-only fits (pilot, or the population itself).
+  auto calibrate = [&](const std::vector<const Candidate*>& bodies) {
+    DensityCalibration d;
+    double vm = 0, vv = 0;
+    for (const Candidate* c : bodies) {
+      // achieved body_mass is at the density the candidate was run with (1000 for shape-only).
+      const double volume = c->body.achieved[bodyMass] / massDefinitionDensity;  // m³
+      vm += volume * c->body.target[bodyMass];
+      vv += volume * volume;
+    }
+    d.bodies = bodies.size();
+    if (vv <= 0) return d;
+    d.densityKgPerM3 = vm / vv;
+    double sum = 0, sum2 = 0;
+    for (const Candidate* c : bodies) {
+      const double e = d.densityKgPerM3 * c->body.achieved[bodyMass] / massDefinitionDensity -
+                       c->body.target[bodyMass];
+      sum += e;
+      sum2 += e * e;
+      d.maxAbsResidualKg = std::max(d.maxAbsResidualKg, std::abs(e));
+    }
+    const double k = static_cast<double>(bodies.size());
+    d.meanResidualKg = sum / k;
+    d.sdResidualKg = k > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / k) / (k - 1))) : 0;
+    return d;
+  };
+
+  const Targets shapeTargets = makeTargets(false, massDefinitionDensity);
+  double density = massDefinitionDensity;
+  // The pilot: shape-only fits from the prior. They calibrate the density (kFit) and give the
+  // warm start of every population fit.
+  std::vector<Candidate> pilot;
+  std::vector<const Candidate*> pilotOk;
+  if (options.pilot > 0) {
+    pilot = runBatch(kPilotStream, 0, options.pilot, shapeTargets, false, massDefinitionDensity);
+    for (const Candidate& c : pilot)
+      if (c.fitted && !c.intersects) pilotOk.push_back(&c);
+  }
+  const auto features = dims + 1;
+  if (pilotOk.size() >= 2 * static_cast<std::size_t>(features)) {
+    MatrixXd F(static_cast<Eigen::Index>(pilotOk.size()), features);
+    MatrixXd T(static_cast<Eigen::Index>(pilotOk.size()), n);
+    for (std::size_t i = 0; i < pilotOk.size(); ++i) {
+      F.row(static_cast<Eigen::Index>(i)) = pilotOk[i]->features.transpose();
+      for (Eigen::Index k = 0; k < n; ++k)
+        T(static_cast<Eigen::Index>(i), k) = pilotOk[i]->body.sliders[k];
+    }
+    MatrixXd A = F.transpose() * F;
+    A.diagonal().head(dims).array() += 1.0;  // ridge on the standardised features, not the 1
+    ctx.warm = A.ldlt().solve(F.transpose() * T);
+  }
+  if (options.mass == MassMode::kFit) {
+    pop.density = calibrate(pilotOk);
+    if (!(pop.density.densityKgPerM3 > 0))
+      return Status(ErrorCode::kOptimizationFailed, "population: no pilot body could be fitted");
+    density = pop.density.densityKgPerM3;
+  }
+  const bool withMass = options.mass == MassMode::kFit;
+  const Targets targets = withMass ? makeTargets(true, density) : shapeTargets;
+
+  // Candidates until n are kept; each batch sized by the failure rate so far.
+  std::vector<Candidate> all;
+  std::size_t kept = 0;
+  while (kept < options.n) {
+    const std::size_t begin = all.size();
+    if (begin >= 3 * options.n)
+      return Status(ErrorCode::kOptimizationFailed, "population: only " + std::to_string(kept) +
+                                                        " of " + std::to_string(begin) +
+                                                        " candidates could be fitted without "
+                                                        "self-intersections");
+    const double rate = begin == 0 ? 1.0 : std::max(0.05, static_cast<double>(kept) / begin);
+    const std::size_t want = options.n - kept;
+    const std::size_t batch =
+        begin == 0 ? options.n
+                   : std::max<std::size_t>(static_cast<std::size_t>(want / rate * 1.1) + 1,
+                                           static_cast<std::size_t>(2 * options.threads));
+    std::vector<Candidate> more =
+        runBatch(kPopulationStream, begin, begin + batch, targets, withMass, density);
+    for (Candidate& c : more) {
+      kept += c.fitted && !c.intersects;
+      all.push_back(std::move(c));
+    }
+  }
+  // The first n kept by index: independent of batch sizes and threads.
+  for (const Candidate& c : all) {
+    if (pop.bodies.size() == options.n) break;
+    ++pop.candidates;
+    pop.fitSeconds += c.body.fit.seconds;
+    pop.checkSeconds += c.checkSeconds;
+    if (!c.fitted) {
+      ++pop.failedFits;
+      pop.failedResidualsSd.push_back(c.body.fit.maxResidualSd);
+      continue;
+    }
+    if (c.intersects) {
+      ++pop.selfIntersecting;
+      pop.flippedBodies += c.report.flipped > 0;
+      pop.midlineBodies += c.report.midline > 0;
+      pop.armInsideBodies += c.report.armInside > 0;
+      pop.intersectingBodies += c.report.intersecting > 0;
+      continue;
+    }
+    pop.bodies.push_back(c.body);
+  }
+  if (!withMass) {
+    std::vector<const Candidate*> ok;
+    for (const Candidate& c : all)
+      if (c.fitted && !c.intersects && ok.size() < options.n) ok.push_back(&c);
+    pop.density = calibrate(ok);
+    for (PopulationBody& b : pop.bodies)
+      b.achieved[bodyMass] =
+          roundTo(b.achieved[bodyMass] * pop.density.densityKgPerM3 / massDefinitionDensity, 0.001);
+  }
+  pop.totalSeconds = secondsSince(tStart);
+  return pop;
+}
+
+std::string toJson(const Population& p) {
+  ordered_json head;
+  head["format"] = "bodyfit-population";
+  head["version"] = 1;
+  head["sex"] = p.sex;
+  head["seed"] = p.seed;
+  head["n"] = p.bodies.size();
+  head["source"] =
+      "MakeHuman body basis (CC0) fitted to measurement vectors drawn from the ANSUR II "
+      "statistics (data/ansur2_stats.json; public domain)";
+  head["rebuild"] =
+      "basis.build(fixed + {sliders[k]: body.sliders[k]}); every other slider keeps its default";
+  head["fit"] = {
+      {"solver", p.options.solver == Solver::kLevenbergMarquardt ? "bounded Levenberg-Marquardt"
+                                                                 : "L-BFGS-B"},
+      {"mass", p.options.mass == MassMode::kFit ? "fitted at the calibrated density"
+                                                : "calibrated density only"},
+      {"prior_weight", p.options.priorWeight},
+      {"accept_max_residual_sd", p.options.acceptSd},
+      {"restarts", p.options.restarts},
+      {"max_iterations", p.options.maxIterations},
+      {"pilot", p.options.mass == MassMode::kFit ? p.options.pilot : 0},
+      {"self_intersection_check", p.options.checkIntersections}};
+  head["density_kg_m3"] = roundTo(p.density.densityKgPerM3, 0.01);
+  head["density_calibration"] = {
+      {"bodies", p.density.bodies},
+      {"mean_residual_kg", roundTo(p.density.meanResidualKg, 0.001)},
+      {"sd_residual_kg", roundTo(p.density.sdResidualKg, 0.001)},
+      {"max_abs_residual_kg", roundTo(p.density.maxAbsResidualKg, 0.001)}};
+  head["counts"] = {{"candidates", p.candidates},
+                    {"failed_fits", p.failedFits},
+                    {"self_intersecting", p.selfIntersecting},
+                    {"kept", p.bodies.size()}};
+  ordered_json fixed = ordered_json::object();
+  for (const auto& [name, v] : p.fixed) fixed[name] = v;
+  head["fixed"] = fixed;
+  ordered_json sliders = ordered_json::array();
+  for (const SliderSpec& s : p.sliders)
+    sliders.push_back({{"name", s.name}, {"min", s.lo}, {"max", s.hi}});
+  head["sliders"] = sliders;
+  head["measurements"] = p.measurementNames;
+  head["units"] = "mm; body_mass kg; age years";
+  std::string text = head.dump(1);
+  text.erase(text.find_last_of('}'));  // reopen the object to append the bodies
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  text += ",\n \"bodies\": [\n";
+  for (std::size_t i = 0; i < p.bodies.size(); ++i) {
+    const PopulationBody& b = p.bodies[i];
+    ordered_json j;
+    char id[32];
+    std::snprintf(id, sizeof id, "%s-%05u", p.sex.c_str(), b.index);
+    j["id"] = id;
+    j["seed"] = b.seed;
+    j["age"] = b.ageYears;
+    j["sliders"] = b.sliders;
+    j["target"] = b.target;
+    j["achieved"] = b.achieved;
+    text += "  " + j.dump() + (i + 1 < p.bodies.size() ? ",\n" : "\n");
+  }
+  text += " ]\n}\n";
+  return text;
+}
+
+bool Comparison::withinTargets() const {
+  return worstMeanOffsetSd <= 0.1 && worstSdRatioError <= 0.1 && worstCorrelation <= 0.1;
+}
+
+Comparison compare(const Population& p, const AnsurStats& stats) {
+  Comparison out;
+  const std::size_t m = p.measurementNames.size();
+  const std::size_t k = p.bodies.size();
+  MatrixXd x(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(m));
+  for (std::size_t b = 0; b < k; ++b)
+    for (std::size_t i = 0; i < m; ++i) x(b, i) = p.bodies[b].achieved[i];
+  const VectorXd mean = x.colwise().mean();
+  const MatrixXd centred = x.rowwise() - mean.transpose();
+  const MatrixXd cov = centred.transpose() * centred / std::max<double>(1.0, k - 1.0);
+  const VectorXd sd = cov.diagonal().cwiseSqrt();
+  std::vector<int> s(m);
+  for (std::size_t i = 0; i < m; ++i) s[i] = stats.indexOf(p.measurementNames[i]);
+  for (std::size_t i = 0; i < m; ++i) {
+    ComparisonRow row;
+    row.name = p.measurementNames[i];
+    const auto ii = static_cast<Eigen::Index>(i);
+    row.ansurMean = stats.mean[s[i]];
+    row.ansurSd = stats.sd[s[i]];
+    row.mean = mean[ii];
+    row.sd = sd[ii];
+    row.meanOffsetSd = (row.mean - row.ansurMean) / row.ansurSd;
+    row.sdRatio = row.sd / row.ansurSd;
+    for (std::size_t j = 0; j < m; ++j) {
+      if (j == i) continue;
+      const auto jj = static_cast<Eigen::Index>(j);
+      const double r = cov(ii, jj) / (sd[ii] * sd[jj]);
+      const double d = std::abs(r - stats.correlation(s[i], s[j]));
+      if (d > row.worstCorrelation)
+        row.worstCorrelation = d, row.worstPartner = p.measurementNames[j];
+    }
+    out.worstMeanOffsetSd = std::max(out.worstMeanOffsetSd, std::abs(row.meanOffsetSd));
+    out.worstSdRatioError = std::max(out.worstSdRatioError, std::abs(row.sdRatio - 1));
+    if (row.worstCorrelation > out.worstCorrelation) {
+      out.worstCorrelation = row.worstCorrelation;
+      out.worstPair = row.name + " / " + row.worstPartner;
+    }
+    out.rows.push_back(row);
+  }
+  return out;
+}
+
+std::string formatComparison(const Comparison& c) {
+  std::ostringstream out;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-24s %9s %8s %9s %8s %8s %7s  %-6s %s\n", "measurement",
+                "ANSUR", "SD", "pop", "SD", "offset", "SD", "|dr|", "worst partner");
+  out << line;
+  std::snprintf(line, sizeof line, "%-24s %9s %8s %9s %8s %8s %7s\n", "", "mean", "", "mean", "",
+                "(SD)", "ratio");
+  out << line;
+  for (const ComparisonRow& r : c.rows) {
+    std::snprintf(line, sizeof line, "%-24s %9.2f %8.2f %9.2f %8.2f %+8.3f %7.3f  %6.3f %s\n",
+                  r.name.c_str(), r.ansurMean, r.ansurSd, r.mean, r.sd, r.meanOffsetSd, r.sdRatio,
+                  r.worstCorrelation, r.worstPartner.c_str());
+    out << line;
+  }
+  std::snprintf(line, sizeof line,
+                "worst: mean offset %.3f SD (target 0.1), SD ratio error %.1f %% (10 %%), "
+                "correlation %.3f (0.1) %s: %s\n",
+                c.worstMeanOffsetSd, 100 * c.worstSdRatioError, c.worstCorrelation,
+                c.worstPair.c_str(), c.withinTargets() ? "within targets" : "OUTSIDE targets");
+  out << line;
+  return out.str();
+}
+
+}  // namespace bodyfit::population

@@ -1,0 +1,160 @@
+// The training population: MakeHuman bodies whose measurements follow ANSUR II (issue 4,
+// deliverables 2 and 3; method from ../shared/docs/POPULATION.md "Method that worked").
+//
+// Per body: draw a measurement vector from the ANSUR multivariate normal of one sex (the catalogue
+// measurements ANSUR has, body mass and age), then fit slider values θ by bounded least squares,
+//   min_θ Σ_i ((m_i(θ) − target_i) / SD_i)² + w² Σ_k (θ_k − θ0_k)²,   lo ≤ θ ≤ hi,
+// with the measurement Jacobian of body_jacobian.h (bounded Levenberg–Marquardt by default;
+// L-BFGS-B from LBFGSpp on request), restarting from perturbed starts when the worst residual
+// stays above the acceptance threshold. θ0 is neutral (macros 0.5, modifiers 0) with the age
+// slider at the subject's age. Failed fits and self-intersecting bodies are counted and dropped;
+// candidates are drawn until N bodies are kept, and each candidate depends only on (seed, sex,
+// its index), so the result does not depend on the thread count.
+//
+// Body mass (deliverable 3): a pilot of candidates is fitted to every measurement except
+// body_mass (volume is shape); the density minimising Σ (ρ·V_i − mass_i)² over the pilot is
+// ρ = Σ V_i·mass_i / Σ V_i². The residual ρV − mass of that pilot is reported. With
+// MassMode::kFit the population bodies are then fitted with ρ·V as one more measurement (volume
+// is a fitted quantity at the calibrated density); with kCalibrate body_mass is left out of the
+// fit and is whatever ρ·V the shape gives.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "bodyfit/body_basis.h"
+#include "bodyfit/measure.h"
+#include "bodyfit/status.h"
+
+namespace bodyfit::population {
+
+// One sex of data/ansur2_stats.json.
+struct AnsurStats {
+  std::string sex;
+  std::string attribution;
+  std::vector<std::string> names;  // "variables" order: measurements, body_mass, age
+  Eigen::VectorXd mean, sd;
+  Eigen::MatrixXd covariance, correlation;
+  int indexOf(const std::string& name) const;
+};
+
+// Parses the JSON text of data/ansur2_stats.json. ModelFormat naming what is missing or malformed;
+// InvalidArgument for a sex the file does not have.
+Result<AnsurStats> parseAnsurStats(const std::string& jsonText, const std::string& sex);
+
+enum class Solver { kLevenbergMarquardt, kLbfgsb };
+enum class MassMode { kCalibrate, kFit };
+
+struct PopulationOptions {
+  std::size_t n = 2000;  // bodies kept (candidates are drawn until there are n)
+  uint64_t seed = 20240613;
+  int threads = 2;
+  Solver solver = Solver::kLevenbergMarquardt;
+  MassMode mass = MassMode::kFit;
+  std::size_t pilot = 150;    // shape-only fits: density (kFit) and the warm start
+  double priorWeight = 0.02;  // w: pull of each slider towards θ0 (in SD per slider unit)
+  double acceptSd = 0.05;     // a fit is accepted when max |residual| < this (SD units)
+  int restarts = 3;           // extra starts for a fit that is not accepted
+  int maxIterations = 60;     // solver iterations per start
+  bool checkIntersections = true;
+  // Measurements drawn and reported but left out of the fit (and of its acceptance test).
+  std::vector<std::string> unfitted = {"head_circumference", "arm_length"};
+  // Sliders fitted besides freeSliders(sex), bounded to [−1, 1] (modifiers).
+  std::vector<std::string> extraSliders;
+  // Called from worker threads as candidates finish (done, total so far); may be empty.
+  std::function<void(std::size_t, std::size_t)> progress;
+};
+
+// Free sliders and their bounds for one sex (POPULATION.md "Method that worked").
+struct SliderSpec {
+  std::string name;
+  double lo = 0, hi = 1;
+  double prior = 0;       // θ0 (age: per subject)
+  double priorScale = 1;  // this slider's prior weight, in units of PopulationOptions::priorWeight
+};
+std::vector<SliderSpec> freeSliders(const std::string& sex);
+// Sliders held fixed for one sex (gender), all others keep the basis default.
+SliderValues fixedSliders(const std::string& sex);
+
+struct FitStats {
+  int iterations = 0;   // solver iterations over all starts
+  int evaluations = 0;  // body builds + measurements with Jacobian
+  int starts = 0;       // 1 + restarts used
+  double maxResidualSd = 0;
+  double rmsResidualSd = 0;
+  double seconds = 0;  // wall time of this fit (not written to the file)
+};
+
+struct PopulationBody {
+  uint32_t index = 0;  // candidate index
+  uint64_t seed = 0;   // the candidate's own seed (draw and restarts)
+  double ageYears = 0;
+  std::vector<double> sliders;   // free slider values, freeSliders() order
+  std::vector<double> target;    // sampled, measurementNames order
+  std::vector<double> achieved;  // measured on basis.build(), body_mass at the density
+  FitStats fit;
+};
+
+struct DensityCalibration {
+  double densityKgPerM3 = 0;
+  std::size_t bodies = 0;
+  double meanResidualKg = 0, sdResidualKg = 0, maxAbsResidualKg = 0;  // ρV − mass
+};
+
+struct Population {
+  std::string sex;
+  uint64_t seed = 0;
+  PopulationOptions options;
+  std::vector<std::string> measurementNames;  // ANSUR measurements incl. body_mass (no age)
+  std::vector<SliderSpec> sliders;            // free sliders (priors: neutral)
+  SliderValues fixed;
+  DensityCalibration density;
+  std::vector<PopulationBody> bodies;  // kept, by candidate index
+  // Counts over the candidates fitted for the population (the pilot not included).
+  std::size_t candidates = 0, failedFits = 0, selfIntersecting = 0;
+  std::vector<double> failedResidualsSd;  // max |residual| of each failed fit
+  // Bodies with at least one of each kind of self-intersection (SelfIntersectionReport).
+  std::size_t flippedBodies = 0, midlineBodies = 0, armInsideBodies = 0, intersectingBodies = 0;
+  // Timing (wall seconds; not written to the file, so the bytes stay deterministic).
+  double fitSeconds = 0, checkSeconds = 0, totalSeconds = 0;
+};
+
+// Builds the population of `stats.sex`. InvalidArgument for bad options or a basis / measurement
+// set that lacks a slider or an ANSUR measurement; OptimizationFailed when too few candidates
+// can be fitted (fewer than n kept after 3n candidates).
+Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measurer,
+                                   const AnsurStats& stats, const PopulationOptions& options);
+
+// Slider values of body `i`, for basis.build(): the fixed sliders plus the free ones.
+SliderValues bodySliders(const Population& population, std::size_t i);
+
+// The population file: compact JSON, names listed once, per body its candidate index, seed,
+// age, slider values, sampled target and achieved measurements. Fixed key order and rounding
+// (sliders 1e-6, measurements 0.01 mm / 0.001 kg; achieved values are measured on the bodies the
+// rounded sliders build): the same inputs give the same bytes.
+std::string toJson(const Population& population);
+
+// Population vs ANSUR, per measurement.
+struct ComparisonRow {
+  std::string name;
+  double ansurMean = 0, ansurSd = 0, mean = 0, sd = 0;
+  double meanOffsetSd = 0;      // (mean − ansurMean) / ansurSd
+  double sdRatio = 0;           // sd / ansurSd
+  double worstCorrelation = 0;  // max over partners |r − r_ANSUR|
+  std::string worstPartner;
+};
+struct Comparison {
+  std::vector<ComparisonRow> rows;
+  double worstMeanOffsetSd = 0, worstSdRatioError = 0, worstCorrelation = 0;
+  std::string worstPair;
+  bool withinTargets() const;  // 0.1 SD, 10 %, 0.1 (issue 4)
+};
+Comparison compare(const Population& population, const AnsurStats& stats);
+// A fixed-width text table of the comparison.
+std::string formatComparison(const Comparison& comparison);
+
+}  // namespace bodyfit::population
