@@ -32,8 +32,10 @@ target_compile_definitions(bodyfit_tests PRIVATE
 add_dependencies(bodyfit_tests body_basis)
 gtest_discover_tests(bodyfit_tests DISCOVERY_TIMEOUT 60)
 
-# The CGAL reference for the girth geometry, only where CGAL is installed (libcgal-dev).
+# The CGAL reference for the girth geometry, only where CGAL is installed (libcgal-dev). Not in
+# the sanitizer build: it checks our numbers against CGAL's, not memory safety, and CGAL under
+# ASan doubles that build's time.
 find_package(CGAL QUIET)
-if(CGAL_FOUND)
+if(CGAL_FOUND AND NOT BODYFIT_SANITIZE)
   add_subdirectory(reference)
 endif()
