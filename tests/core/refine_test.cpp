@@ -178,8 +178,10 @@ TEST(Refine, PriorFactorSolvesTheAssembledSystem) {
   EXPECT_GT(soles, 10u);
   EXPECT_GT(s.factorNonZeros, n);
   std::printf(
-      "  factor: %zu non-zeros, %.1f MB, %zu sole vertices, assembly %.1f ms, factor %.1f ms\n",
-      s.factorNonZeros, s.factorBytes / 1e6, s.soleVertices, s.assemblyMs, s.factorMs);
+      "  factor: %zu non-zeros, %.1f MB, %zu sole vertices, assembly %.1f ms, factor %.1f ms "
+      "(ordering %.1f)\n",
+      s.factorNonZeros, s.factorBytes / 1e6, s.soleVertices, s.assemblyMs, s.factorMs,
+      s.orderingMs);
 
   std::mt19937 rng(7);
   std::normal_distribution<double> normal;

@@ -43,7 +43,7 @@ struct EstimateOptions {
   int pcaIterations = 40;
   double priorWeight = 1e-2;
   // Stage 2 (see RefineOptions): outer iterations, and the paper's λ when usePaperEnergy.
-  int refineIterations = 3;
+  int refineIterations = 8;  // stops at tolerance; docs/stage2.md: 3 leaves 1 in 3 cases short
   bool usePaperEnergy = false;
   double lambda = 0.1;
   // Stop early (the result is flagged not converged) when this much time has passed (0: none).

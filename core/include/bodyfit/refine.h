@@ -32,7 +32,7 @@ struct RefinerOptions {
   // Anchor weight: the 2μI term. Stops the membrane's near-null modes (rigid shifts of limbs)
   // from moving legs and feet (STAGE2.md: 3.8 mm of drift without it), and sets how far a change
   // spreads. STAGE2.md's 1e-2 still moved the ankles 1.7 mm for a waist/hip change on heavy
-  // bodies; 5e-2 keeps them under 0.5 mm for 6 % more umbrella (docs/stage2.md).
+  // bodies; 5e-2 keeps them under 0.5 mm for ~13 % more umbrella (docs/stage2.md).
   double mu = 5e-2;
   // Bi-Laplacian weight: the 2βLᵀL term. Removes point spikes at sharp hull corners.
   double beta = 1.0;
@@ -58,7 +58,7 @@ struct RefineOptions {
   RefineMethod method = RefineMethod::kConstrainedGaussNewton;
   // Outer iterations: each one re-measures (re-cuts the girths) and takes a step. The run stops
   // as soon as every requested measurement is within its tolerance, so the cap only costs time
-  // on hard requests (docs/stage2.md: 3 left 13 of 60 test cases short, 8 leaves 3).
+  // on hard requests (docs/stage2.md: 3 leaves 20 of 60 test cases short of 0.5 mm, 8 leaves 4).
   int maxOuterIterations = 8;
   // Converged when every |achieved − target| ≤ toleranceMm (lengths) / toleranceKg (body_mass).
   double toleranceMm = 0.5;
@@ -83,18 +83,19 @@ struct RefineOptions {
   // landmarks and slides cut points where the body tapers instead of reshaping it. Off; kept for
   // comparison.
   bool linearisePlanes = false;
-  // Levenberg–Marquardt damping ρ, relative to the diagonal of the constraint block
-  // (G + ρ·diag G) z = b. Keeps near-dependent or inconsistent requests finite; costs a bias of
-  // about ρ × the requested change (6e-4 mm for +60 mm at the default).
+  // Levenberg–Marquardt damping ρ, relative to the diagonal of the constraint block:
+  // (G + ρ·diag G) δz = b − G z. Keeps near-dependent or inconsistent requests finite; applied
+  // to the change of multipliers, so it slows convergence slightly but leaves no bias.
   double damping = 1e-5;
   // Trust region on the total displacement: a step that would move any vertex further than this
   // from the start is scaled down (an impossible request then stays plausible and is reported).
   double maxDisplacementMm = 100;
-  // Halvings of a step whose re-measured result is not better (Σ (error / tolerance)²) than the
-  // current iterate's, before the run stops as stalled.
+  // Halvings of a step whose re-measured result is not acceptable (meritIncrease), before the
+  // run stops as stalled.
   int backtracking = 3;
-  // A step is accepted when its merit is below meritIncrease × the best merit so far
-  // (non-monotone: 1 is a plain monotone line search). The best iterate is what is returned.
+  // A step is accepted when its merit Σ (error / tolerance)² is below meritIncrease × the best
+  // merit so far (non-monotone; 1 is a plain monotone line search). The best iterate is what is
+  // returned.
   double meritIncrease = 10;
 
   // --- The paper's L-BFGS formulation ---
@@ -124,7 +125,7 @@ enum class RefineStop {
   kCancelled,          // cancel() returned true
   kMeasurementFailed,  // an iterate could not be measured (a plane missed it): last good one kept
   kNumericalFailure,   // a solve gave non-finite values: last good iterate kept
-  kStalled,            // no step (nor its halves) improved the measurements: best iterate kept
+  kStalled,            // no step nor its halves was acceptable: best iterate kept
 };
 const char* refineStopName(RefineStop stop);
 
@@ -149,7 +150,7 @@ struct Refinement {
   bool displacementCapped = false;  // the trust region (maxDisplacementMm) cut a step
   // One line per requested measurement not met: "waist_circumference: 1796.2 mm short of 2700.0".
   std::vector<std::string> unmet;
-  // Largest |error| / tolerance before each step and at the end (size iterations + 1).
+  // Largest |error| / tolerance before each outer iteration and at the end.
   std::vector<double> worstErrorHistory;
   DisplacementStats displacement;
   double totalMs = 0;
@@ -163,8 +164,9 @@ struct RefinerFactorStats {
   std::size_t soleVertices = 0;    // anchored by floorAnchor
   std::size_t factorNonZeros = 0;  // strictly lower entries of the LDLᵀ factor
   std::size_t factorBytes = 0;     // factor + diagonal + permutation, as held
-  double assemblyMs = 0;
-  double factorMs = 0;
+  double assemblyMs = 0;           // half-edge connectivity, Laplacian and A
+  double factorMs = 0;             // ordering (AMD), symbolic analysis and numeric LDLᵀ
+  double orderingMs = 0;           // the ordering and symbolic part of factorMs
 };
 
 class Refiner {

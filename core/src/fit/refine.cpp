@@ -538,36 +538,60 @@ Result<Refiner> Refiner::create(const Mesh& templateMesh, const Measurer& measur
     for (uint32_t j : impl->neighbours[i])
       if (i < j) impl->edges.emplace_back(i, j);
 
-  // The uniform (combinatorial) graph Laplacian: degree on the diagonal, −1 per edge. E_s of
-  // METHOD.md (both ordered pairs) is 2ΔᵀLΔ, so its Hessian is 4L.
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(impl->n + 2 * impl->edges.size());
-  for (uint32_t i = 0; i < impl->n; ++i)
-    triplets.emplace_back(i, i, static_cast<double>(impl->neighbours[i].size()));
-  for (const auto& [i, j] : impl->edges) {
-    triplets.emplace_back(i, j, -1.0);
-    triplets.emplace_back(j, i, -1.0);
-  }
-  Eigen::SparseMatrix<double> laplacian(n, n);
-  laplacian.setFromTriplets(triplets.begin(), triplets.end());
-  Eigen::SparseMatrix<double> identity(n, n);
-  identity.setIdentity();
-  // The anchor: 2μ everywhere, 2(μ + κ) on the soles.
+  // A's lower triangle, column by column from the 1- and 2-rings (no sparse products: they cost
+  // more than the factorisation, and several times more in wasm). L is the uniform
+  // (combinatorial) Laplacian, degree on the diagonal and −1 per edge; E_s of METHOD.md (both
+  // ordered pairs) is 2ΔᵀLΔ, so its Hessian is 4L. Column j of L² is d_j L_j − Σ_{k∈N(j)} L_k.
+  // The anchor is 2μ everywhere and 2(μ + κ) on the soles.
   double floorY = std::numeric_limits<double>::infinity();
   for (uint32_t v = 0; v < impl->n; ++v) floorY = std::min(floorY, templateMesh.vertex(v).y());
+  std::vector<double> anchor(n, options.mu);
   for (uint32_t v = 0; v < impl->n; ++v)
     if (templateMesh.vertex(v).y() <= floorY + options.floorBandMm) {
-      identity.coeffRef(v, v) += options.floorAnchor / options.mu;
+      anchor[v] += options.floorAnchor;
       ++impl->stats.soleVertices;
     }
-  const Eigen::SparseMatrix<double> lTl = laplacian * laplacian;  // L symmetric: LᵀL = L²
-  const Eigen::SparseMatrix<double> a =
-      4 * laplacian + (2 * options.mu) * identity + (2 * options.beta) * lTl;
+  const auto& ring = impl->neighbours;
+  std::vector<int> outer(n + 1, 0), inner;
+  std::vector<double> values, accumulated(n, 0.0);
+  std::vector<int> mark(n, -1), touched;
+  inner.reserve(static_cast<std::size_t>(n) * 12);
+  values.reserve(static_cast<std::size_t>(n) * 12);
+  const double b2 = 2 * options.beta;
+  for (int j = 0; j < n; ++j) {
+    touched.clear();
+    auto add = [&](int i, double v) {
+      if (i < j) return;  // lower triangle only
+      if (mark[i] != j) {
+        mark[i] = j;
+        accumulated[i] = 0;
+        touched.push_back(i);
+      }
+      accumulated[i] += v;
+    };
+    const double dj = static_cast<double>(ring[j].size());
+    add(j, 4 * dj + 2 * anchor[j] + b2 * dj * dj);
+    for (uint32_t k : ring[j]) {
+      const double dk = static_cast<double>(ring[k].size());
+      add(static_cast<int>(k), -4 - b2 * dj - b2 * dk);
+      for (uint32_t m : ring[k]) add(static_cast<int>(m), b2);
+    }
+    std::sort(touched.begin(), touched.end());
+    for (int i : touched) {
+      inner.push_back(i);
+      values.push_back(accumulated[i]);
+    }
+    outer[j + 1] = static_cast<int>(inner.size());
+  }
+  const Eigen::SparseMatrix<double> a = Eigen::Map<const Eigen::SparseMatrix<double>>(
+      n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), values.data());
   impl->stats.assemblyMs = clock.ms();
 
   Clock factorClock;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
-  ldlt.compute(a);
+  ldlt.analyzePattern(a);
+  impl->stats.orderingMs = factorClock.ms();
+  ldlt.factorize(a);
   if (ldlt.info() != Eigen::Success)
     return Status(ErrorCode::kOptimizationFailed, "the smoothness prior matrix did not factor");
   const auto& lower = ldlt.matrixL().nestedExpression();

@@ -11,7 +11,7 @@
 // and with g_i = ∂P/∂q_i of the perimeter P = Σ |q_i − q_{i+1}| and c_i = g_i·e_i / (n·e_i):
 //   δP = Σ (g_i − c_i n)·δq_frozen,i + C n·δo − R·δn,   C = Σ c_i,  R = Σ c_i (q_i − o')
 // (δn ⊥ n, so the plane offset drops out); δn follows from the landmarks defining the normal.
-// Finite differences agree to 1e-3 (refine_test.cpp). Used in Gauss–Newton it converged worse
+// Central differences agree within 3 % (refine_test.cpp). Used in Gauss–Newton it converged worse
 // than the engine's gradient (docs/stage2.md): c_i is large on edges nearly parallel to the plane
 // and C rewards moving the landmark to where the body is wider, so the least-energy step games
 // the cut instead of reshaping the body. RefineOptions::linearisePlanes keeps it for comparison.
