@@ -51,11 +51,14 @@ int runPopulation(const Args& args) {
   auto restarts = integerOption(args, "restarts", options.restarts);
   auto iterations = integerOption(args, "max-iterations", options.maxIterations);
   auto check = integerOption(args, "check-intersections", options.checkIntersections ? 1 : 0);
+  auto dropFlipped = integerOption(args, "drop-flipped", options.dropFlipped ? 1 : 0);
   auto prior = numberOption(args, "prior", options.priorWeight);
   auto accept = numberOption(args, "accept", options.acceptSd);
-  for (const Status* s :
-       {&n.status(), &seed.status(), &threads.status(), &pilot.status(), &restarts.status(),
-        &iterations.status(), &check.status(), &prior.status(), &accept.status()})
+  auto contact = numberOption(args, "contact-depth", options.contactDepthMm);
+  auto tighter = numberOption(args, "tighter-retry", options.tighterRetry);
+  for (const Status* s : {&n.status(), &seed.status(), &threads.status(), &pilot.status(),
+                          &restarts.status(), &iterations.status(), &check.status(),
+                          &prior.status(), &accept.status(), &dropFlipped.status()})
     if (!s->isOk()) return fail(args.command, *s);
   options.n = static_cast<std::size_t>(n.value());
   options.seed = static_cast<uint64_t>(seed.value());
@@ -64,6 +67,9 @@ int runPopulation(const Args& args) {
   options.restarts = static_cast<int>(restarts.value());
   options.maxIterations = static_cast<int>(iterations.value());
   options.checkIntersections = check.value() != 0;
+  options.dropFlipped = dropFlipped.value() != 0;
+  options.contactDepthMm = contact.value();
+  options.tighterRetry = tighter.value();
   options.priorWeight = prior.value();
   options.acceptSd = accept.value();
   const std::string solver = args.get("solver", "lm");
@@ -88,6 +94,21 @@ int runPopulation(const Args& args) {
   for (std::size_t a = 0, b = 0; a < extra.size(); a = b + 1) {
     b = std::min(extra.find(',', a), extra.size());
     if (b > a) options.extraSliders.push_back(extra.substr(a, b - a));
+  }
+  const std::string bounds = args.get("bounds");  // name=lo:hi,...
+  for (std::size_t a = 0, b = 0; a < bounds.size(); a = b + 1) {
+    b = std::min(bounds.find(',', a), bounds.size());
+    const std::string item = bounds.substr(a, b - a);
+    const std::size_t eq = item.find('='), colon = item.find(':', eq == std::string::npos ? 0 : eq);
+    char* e1 = nullptr;
+    char* e2 = nullptr;
+    const double lo = eq == std::string::npos ? 0 : std::strtod(item.c_str() + eq + 1, &e1);
+    const double hi = colon == std::string::npos ? 0 : std::strtod(item.c_str() + colon + 1, &e2);
+    if (eq == std::string::npos || colon == std::string::npos || e1 != item.c_str() + colon ||
+        *e2 != 0)
+      return fail(args.command, Status(ErrorCode::kInvalidArgument,
+                                       "--bounds takes name=lo:hi[,...], got '" + item + "'"));
+    options.boundOverrides[item.substr(0, eq)] = {lo, hi};
   }
   auto statsText = io::readTextFile(args.get("ansur-stats", "data/ansur2_stats.json"));
   if (!statsText.isOk()) return fail(args.command, statsText.status());
@@ -129,11 +150,22 @@ int runPopulation(const Args& args) {
       "%d needed a restart; residual rms %.4f SD mean, max %.4f SD\n",
       options.solver == Solver::kLevenbergMarquardt ? "bounded LM" : "L-BFGS-B", p.sliders.size(),
       iterationsSum / k, iterationsMax, evaluationsSum / k, restarted, rmsSum / k, maxResidual);
+  std::vector<double> depths = p.midlineDepthsMm;
+  std::sort(depths.begin(), depths.end());
   std::printf(
       "dropped: %zu failed fits (max |residual| >= %.3g SD after %d restarts), %zu "
-      "self-intersecting (flipped %zu, midline %zu, arm inside %zu, triangle pairs %zu)\n",
-      p.failedFits, options.acceptSd, options.restarts, p.selfIntersecting, p.flippedBodies,
-      p.midlineBodies, p.armInsideBodies, p.intersectingBodies);
+      "self-intersecting. Fitted candidates with: crossing triangle pairs %zu (on one side of "
+      "the midline %zu: dropped; in the natal cleft only %zu: kept), halves crossing the midline "
+      "%zu (median %.2f mm, max %.2f mm; "
+      "dropped beyond %.2g mm), arm vertices inside %zu (dropped), flipped triangles %zu (%s; "
+      "%zu kept)\n",
+      p.failedFits, options.acceptSd, options.restarts, p.selfIntersecting, p.intersectingBodies,
+      p.sameSideBodies, p.cleftOnlyBodies, p.midlineBodies,
+      depths.empty() ? 0.0 : depths[depths.size() / 2], depths.empty() ? 0.0 : depths.back(),
+      options.contactDepthMm, p.armInsideBodies, p.flippedBodies,
+      options.dropFlipped ? "dropped" : "counted, not dropped", p.keptWithFlips);
+  std::printf("retried within tighter bounds (x%.2g) after a self-intersection: %zu, kept %zu\n",
+              options.tighterRetry, p.tightened, p.keptTightened);
   if (!p.failedResidualsSd.empty()) {
     std::vector<double> f = p.failedResidualsSd;
     std::sort(f.begin(), f.end());
@@ -153,7 +185,14 @@ int runPopulation(const Args& args) {
       p.density.densityKgPerM3, p.density.bodies,
       options.mass == MassMode::kFit ? "pilot; mass then fitted" : "the population",
       p.density.meanResidualKg, p.density.sdResidualKg, p.density.maxAbsResidualKg);
-  std::printf("\n%s", formatComparison(compare(p, stats.value())).c_str());
+  std::printf("\npopulation (achieved measurements) vs ANSUR II:\n%s",
+              formatComparison(compare(p, stats.value())).c_str());
+  const Comparison drawn = compare(p, stats.value(), /*targets=*/true);
+  std::printf(
+      "the kept bodies' sampled targets vs ANSUR II (sampling and dropping alone): worst "
+      "mean offset %.3f SD, SD ratio error %.1f %%, correlation %.3f (%s)\n",
+      drawn.worstMeanOffsetSd, 100 * drawn.worstSdRatioError, drawn.worstCorrelation,
+      drawn.worstPair.c_str());
   return 0;
 }
 

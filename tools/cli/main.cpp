@@ -52,6 +52,8 @@ commands:
   population --sex female|male --out FILE [--n N] [--seed S] [--threads T]
         [--ansur-stats FILE] [--solver lm|lbfgsb] [--mass fit|calibrate] [--pilot P]
         [--prior W] [--accept SD] [--restarts R] [--max-iterations I] [--check-intersections 0|1]
+        [--unfitted NAME,...|none] [--extra-sliders NAME,...] [--bounds NAME=LO:HI,...]
+        [--contact-depth MM] [--drop-flipped 0|1] [--tighter-retry F]
         fit N MakeHuman bodies to measurement vectors drawn from ANSUR II (default N 2000,
         --ansur-stats data/ansur2_stats.json); writes the population JSON and prints fit
         statistics, the density calibration and the population-vs-ANSUR table

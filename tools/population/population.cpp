@@ -82,8 +82,7 @@ constexpr double kAgeSliderMin = 0.5, kAgeSliderMax = 0.85;
 // The subject's age is drawn with its measurements, so the age slider is held near it (an age
 // slider free like the others drifted to the 0.85 bound, 70 years, in half the male fits: it was
 // used as one more shape knob).
-const double kAgePriorScale =
-    std::getenv("BODYFIT_AGE_SCALE") ? std::atof(std::getenv("BODYFIT_AGE_SCALE")) : 10;
+constexpr double kAgePriorScale = 10;
 
 // MAKEHUMAN.md: age slider a ≥ 0.5 is 25 + 130 (a − 0.5) years.
 double ageSlider(double years) {
@@ -308,22 +307,12 @@ bool solveLm(Problem& problem, VectorXd theta, const VectorXd& lo, const VectorX
       }
       lambda *= 8;
     }
-    if (std::getenv("BODYFIT_POP_DEBUG"))
-      std::fprintf(stderr, "it %d cost %.6g max %.4f lambda %.3g free %zu onkink %zu\n", iterations,
-                   cost, problem.maxMeasurementResidual(r), lambda, freeIdx.size(), at.size());
     if (!accepted) break;
     // Done when the measurements are met well inside the acceptance threshold and the cost
     // (by then mostly the prior's pull) barely moves, or when nothing decreases any more.
     const double worst = problem.maxMeasurementResidual(r);
     if (worst < 0.2 * acceptSd && decrease < 1e-2 * cost) break;
     if (decrease < 1e-9 * cost + 1e-14) break;
-  }
-  if (std::getenv("BODYFIT_POP_DEBUG")) {
-    std::fprintf(stderr, "residuals:");
-    for (Eigen::Index i = 0; i < r.size(); ++i) std::fprintf(stderr, " %.3f", r[i]);
-    std::fprintf(stderr, "\ntheta:");
-    for (Eigen::Index i = 0; i < theta.size(); ++i) std::fprintf(stderr, " %.3f", theta[i]);
-    std::fprintf(stderr, "\n");
   }
   outTheta = theta;
   outR = r;
@@ -522,7 +511,10 @@ std::vector<SliderSpec> freeSliders(const std::string& sex) {
       {"height", 0, 1, 0.5},
       {"proportions", 0, 1, 0.5},
   };
-  if (sex == "female") s.push_back({"breastsize", 0, 1, 0.5});
+  // Breast size ≤ 0.7: at 1 (where 60 % of the fits went) the breasts' underside pushed into the
+  // torso in 73 % of the women (triangle pairs under the bust); at ≤ 0.7, with measure-bust
+  // ≤ 0.5 and torso-muscle-dorsi ≤ 0.5 (folds behind the armpit), 13 %, at 2 % failed fits.
+  if (sex == "female") s.push_back({"breastsize", 0, 0.7, 0.5});
   // The 20 measure-* modifiers; waist-to-hip near −1 draws a belt-like groove (POPULATION.md 5).
   for (const char* m :
        {"measure-neckcirc",       "measure-neckheight",     "measure-upperarm",
@@ -533,7 +525,8 @@ std::vector<SliderSpec> freeSliders(const std::string& sex) {
         "measure-thighcirc",      "measure-lowerlegheight", "measure-calf",
         "measure-kneecirc",       "measure-ankle"}) {
     const bool waistToHip = std::string(m) == "measure-waisttohip";
-    s.push_back({m, waistToHip ? -0.5 : -1.0, waistToHip ? 0.5 : 1.0, 0});
+    const bool bust = std::string(m) == "measure-bust";
+    s.push_back({m, waistToHip ? -0.5 : -1.0, waistToHip || bust ? 0.5 : 1.0, 0});
   }
   // POPULATION.md's shape sliders, plus (measured, not in the prototype's list) the vertical
   // scales of torso, hips and neck, the hip height, the back and chest muscles and the shoulder
@@ -546,7 +539,7 @@ std::vector<SliderSpec> freeSliders(const std::string& sex) {
         "stomach-navel-in-out", "stomach-navel-down-up", "hip-waist", "torso-scale-vert",
         "hip-scale-vert", "neck-scale-vert", "hip-trans-down-up", "torso-muscle-dorsi",
         "torso-muscle-pectoral", "upperarm-shoulder-muscle"})
-    s.push_back({m, -1, 1, 0});
+    s.push_back({m, -1, std::string(m) == "torso-muscle-dorsi" ? 0.5 : 1.0, 0});
   return s;
 }
 
@@ -581,6 +574,16 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
   pop.options.progress = nullptr;
   pop.sliders = freeSliders(stats.sex);
   for (const std::string& extra : options.extraSliders) pop.sliders.push_back({extra, -1, 1, 0});
+  for (SliderSpec& spec : pop.sliders) {
+    auto it = options.boundOverrides.find(spec.name);
+    if (it == options.boundOverrides.end()) continue;
+    if (!(it->second.first < it->second.second))
+      return Status(ErrorCode::kInvalidArgument,
+                    "population: empty bounds for '" + spec.name + "'");
+    spec.lo = it->second.first;
+    spec.hi = it->second.second;
+    spec.prior = std::clamp(spec.prior, spec.lo, spec.hi);
+  }
   pop.fixed = fixedSliders(stats.sex);
 
   // Sampled variables: every ANSUR measurement the measurer has, then age.
@@ -650,6 +653,19 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     ctx.hi[k] = pop.sliders[k].hi;
   }
 
+  // The retry context for self-intersecting bodies: modifier ranges shrunk towards their priors
+  // by options.tighterRetry (macros keep theirs).
+  FitContext tight = ctx;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const std::string& name = pop.sliders[k].name;
+    if (name == "age" || name == "muscle" || name == "weight" || name == "height" ||
+        name == "proportions")
+      continue;
+    const double prior = std::clamp(pop.sliders[k].prior, ctx.lo[k], ctx.hi[k]);
+    tight.lo[k] = prior + options.tighterRetry * (ctx.lo[k] - prior);
+    tight.hi[k] = prior + options.tighterRetry * (ctx.hi[k] - prior);
+  }
+
   auto makeTargets = [&](bool withMass, double density) {
     Targets t;
     for (std::size_t i = 0; i < measurerIndex.size(); ++i) {
@@ -685,36 +701,56 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     c.features.resize(dims + 1);
     for (Eigen::Index a = 0; a < dims; ++a) c.features[a] = (x[a] - mu[a]) / std::sqrt(cov(a, a));
     c.features[dims] = 1;
-    const FitOutcome fit = fitOne(ctx, targets, target, prior, c.features, rng);
-    c.body.fit = fit.stats;
-    if (!fit.ok) return c;
-    c.body.sliders.resize(n);
-    for (Eigen::Index k = 0; k < n; ++k)
-      c.body.sliders[k] = std::clamp(roundTo(fit.theta[k], 1e-6), ctx.lo[k], ctx.hi[k]);
-    // The stored body: what basis.build() gives for the stored (rounded) sliders.
-    SliderValues values = pop.fixed;
-    for (Eigen::Index k = 0; k < n; ++k) values[pop.sliders[k].name] = c.body.sliders[k];
-    auto mesh = basis.build(values);
-    if (!mesh.isOk()) return c;
-    auto measured = measurer.measure(mesh.value());
-    if (!measured.isOk()) return c;
-    c.body.achieved.resize(measurerIndex.size());
-    double worst = 0;
-    for (std::size_t i = 0; i < measurerIndex.size(); ++i) {
-      const bool mass = static_cast<int>(i) == bodyMass;
-      const double v =
-          measured.value()[measurerIndex[i]] * (mass ? density / massDefinitionDensity : 1.0);
-      c.body.achieved[i] = roundTo(v, mass ? 0.001 : 0.01);
-      if ((!mass || withMass) && fitted[i])
-        worst = std::max(worst, std::abs(v - c.body.target[i]) / stats.sd[sampled[i]]);
-    }
-    c.body.fit.maxResidualSd = worst;
-    c.fitted = worst < options.acceptSd;
-    if (c.fitted && options.checkIntersections) {
-      const auto t0 = Clock::now();
-      c.report = checker.check(mesh.value());
-      c.checkSeconds = secondsSince(t0);
-      c.intersects = c.report.any();
+    // One attempt within `fc`'s bounds: fit, rebuild from the rounded sliders, measure, check.
+    auto attempt = [&](const FitContext& fc) {
+      const FitOutcome fit = fitOne(fc, targets, target, prior, c.features, rng);
+      const int iterations = c.body.fit.iterations, evaluations = c.body.fit.evaluations;
+      const double seconds = c.body.fit.seconds;
+      c.body.fit = fit.stats;
+      c.body.fit.iterations += iterations;
+      c.body.fit.evaluations += evaluations;
+      c.body.fit.seconds += seconds;
+      c.fitted = c.intersects = false;
+      c.report = SelfIntersectionReport();
+      if (!fit.ok) return;
+      c.body.sliders.resize(n);
+      for (Eigen::Index k = 0; k < n; ++k)
+        c.body.sliders[k] = std::clamp(roundTo(fit.theta[k], 1e-6), fc.lo[k], fc.hi[k]);
+      // The stored body: what basis.build() gives for the stored (rounded) sliders.
+      SliderValues values = pop.fixed;
+      for (Eigen::Index k = 0; k < n; ++k) values[pop.sliders[k].name] = c.body.sliders[k];
+      auto mesh = basis.build(values);
+      if (!mesh.isOk()) return;
+      auto measured = measurer.measure(mesh.value());
+      if (!measured.isOk()) return;
+      c.body.achieved.resize(measurerIndex.size());
+      double worst = 0;
+      for (std::size_t i = 0; i < measurerIndex.size(); ++i) {
+        const bool mass = static_cast<int>(i) == bodyMass;
+        const double v =
+            measured.value()[measurerIndex[i]] * (mass ? density / massDefinitionDensity : 1.0);
+        c.body.achieved[i] = roundTo(v, mass ? 0.001 : 0.01);
+        if ((!mass || withMass) && fitted[i])
+          worst = std::max(worst, std::abs(v - c.body.target[i]) / stats.sd[sampled[i]]);
+      }
+      c.body.fit.maxResidualSd = worst;
+      c.fitted = worst < options.acceptSd;
+      if (c.fitted && options.checkIntersections) {
+        const auto t0 = Clock::now();
+        c.report = checker.check(mesh.value());
+        c.checkSeconds += secondsSince(t0);
+        c.intersects = c.report.sameSidePairs + c.report.armInside > 0 ||
+                       c.report.midlineDepthMm > options.contactDepthMm ||
+                       (options.dropFlipped && c.report.flipped > 0);
+      }
+    };
+    attempt(ctx);
+    // Self-intersecting: once more with every modifier's range shrunk towards its prior
+    // (POPULATION.md: prefer tighter bounds over rejecting, which biases the tails; measured,
+    // the dropped women were the small ones: mass −0.9 SD, thigh girth −1.05 SD).
+    if (c.intersects && options.tighterRetry > 0 && options.tighterRetry < 1) {
+      attempt(tight);
+      c.body.fit.tightened = true;
     }
     return c;
   };
@@ -785,6 +821,7 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     MatrixXd A = F.transpose() * F;
     A.diagonal().head(dims).array() += 1.0;  // ridge on the standardised features, not the 1
     ctx.warm = A.ldlt().solve(F.transpose() * T);
+    tight.warm = ctx.warm;
   }
   if (options.mass == MassMode::kFit) {
     pop.density = calibrate(pilotOk);
@@ -807,10 +844,11 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
                                                         "self-intersections");
     const double rate = begin == 0 ? 1.0 : std::max(0.05, static_cast<double>(kept) / begin);
     const std::size_t want = options.n - kept;
-    const std::size_t batch =
+    const std::size_t batch = std::min<std::size_t>(
+        3 * options.n - begin,
         begin == 0 ? options.n
                    : std::max<std::size_t>(static_cast<std::size_t>(want / rate * 1.1) + 1,
-                                           static_cast<std::size_t>(2 * options.threads));
+                                           static_cast<std::size_t>(2 * options.threads)));
     std::vector<Candidate> more =
         runBatch(kPopulationStream, begin, begin + batch, targets, withMass, density);
     for (Candidate& c : more) {
@@ -824,19 +862,26 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     ++pop.candidates;
     pop.fitSeconds += c.body.fit.seconds;
     pop.checkSeconds += c.checkSeconds;
+    pop.tightened += c.body.fit.tightened;
     if (!c.fitted) {
       ++pop.failedFits;
       pop.failedResidualsSd.push_back(c.body.fit.maxResidualSd);
       continue;
     }
+    // Every fitted candidate's checks are counted, dropped or not.
+    pop.flippedBodies += c.report.flipped > 0;
+    pop.midlineBodies += c.report.midline > 0;
+    pop.armInsideBodies += c.report.armInside > 0;
+    pop.intersectingBodies += c.report.intersecting > 0;
+    pop.sameSideBodies += c.report.sameSidePairs > 0;
+    pop.cleftOnlyBodies += c.report.cleftPairs > 0 && c.report.sameSidePairs == 0;
+    if (c.report.midline > 0) pop.midlineDepthsMm.push_back(c.report.midlineDepthMm);
     if (c.intersects) {
       ++pop.selfIntersecting;
-      pop.flippedBodies += c.report.flipped > 0;
-      pop.midlineBodies += c.report.midline > 0;
-      pop.armInsideBodies += c.report.armInside > 0;
-      pop.intersectingBodies += c.report.intersecting > 0;
       continue;
     }
+    pop.keptWithFlips += c.report.flipped > 0;
+    pop.keptTightened += c.body.fit.tightened;
     pop.bodies.push_back(c.body);
   }
   if (!withMass) {
@@ -919,13 +964,14 @@ bool Comparison::withinTargets() const {
   return worstMeanOffsetSd <= 0.1 && worstSdRatioError <= 0.1 && worstCorrelation <= 0.1;
 }
 
-Comparison compare(const Population& p, const AnsurStats& stats) {
+Comparison compare(const Population& p, const AnsurStats& stats, bool targets) {
   Comparison out;
   const std::size_t m = p.measurementNames.size();
   const std::size_t k = p.bodies.size();
   MatrixXd x(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(m));
   for (std::size_t b = 0; b < k; ++b)
-    for (std::size_t i = 0; i < m; ++i) x(b, i) = p.bodies[b].achieved[i];
+    for (std::size_t i = 0; i < m; ++i)
+      x(b, i) = targets ? p.bodies[b].target[i] : p.bodies[b].achieved[i];
   const VectorXd mean = x.colwise().mean();
   const MatrixXd centred = x.rowwise() - mean.transpose();
   const MatrixXd cov = centred.transpose() * centred / std::max<double>(1.0, k - 1.0);

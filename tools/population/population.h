@@ -3,26 +3,36 @@
 //
 // Per body: draw a measurement vector from the ANSUR multivariate normal of one sex (the catalogue
 // measurements ANSUR has, body mass and age), then fit slider values θ by bounded least squares,
-//   min_θ Σ_i ((m_i(θ) − target_i) / SD_i)² + w² Σ_k (θ_k − θ0_k)²,   lo ≤ θ ≤ hi,
-// with the measurement Jacobian of body_jacobian.h (bounded Levenberg–Marquardt by default;
-// L-BFGS-B from LBFGSpp on request), restarting from perturbed starts when the worst residual
-// stays above the acceptance threshold. θ0 is neutral (macros 0.5, modifiers 0) with the age
-// slider at the subject's age. Failed fits and self-intersecting bodies are counted and dropped;
-// candidates are drawn until N bodies are kept, and each candidate depends only on (seed, sex,
-// its index), so the result does not depend on the thread count.
+//   min_θ Σ_i ((m_i(θ) − target_i) / SD_i)² + Σ_k w_k² (θ_k − θ0_k)²,   lo ≤ θ ≤ hi,
+// with the measurement Jacobian of body_jacobian.h (moving-cut girths). Solver: bounded
+// Levenberg–Marquardt with the kinks of the mixing rules as breakpoints (L-BFGS-B from LBFGSpp on
+// request, for comparison), warm-started from a ridge regression of the pilot's fits, then the
+// prior, then perturbed priors while the worst residual stays above the acceptance threshold.
+// θ0 is neutral (macros 0.5, modifiers 0) with the age slider at the subject's age (held 10×
+// more firmly). Failed fits and self-intersecting bodies (self_intersection.h; the drop rule is
+// PopulationOptions::contactDepthMm / dropFlipped) are counted and dropped; candidates are drawn
+// until N bodies are kept, and each candidate depends only on (seed, sex, its index), so the
+// result does not depend on the thread count.
+//
+// Left out of the fit by default (PopulationOptions::unfitted), measured: head_circumference (no
+// slider acts on the head but the macros: the default woman is −2.6 SD, and fitting it pulled
+// stature, cervicale and crotch heights 0.5 SD off) and arm_length (the surface path acromion →
+// radiale → stylion is 19 mm longer than the two straight segments on the default body, ANSUR's
+// sleeve outseam 9 mm shorter than its two segment lengths: the three cannot all be met).
 //
 // Body mass (deliverable 3): a pilot of candidates is fitted to every measurement except
 // body_mass (volume is shape); the density minimising Σ (ρ·V_i − mass_i)² over the pilot is
 // ρ = Σ V_i·mass_i / Σ V_i². The residual ρV − mass of that pilot is reported. With
-// MassMode::kFit the population bodies are then fitted with ρ·V as one more measurement (volume
-// is a fitted quantity at the calibrated density); with kCalibrate body_mass is left out of the
-// fit and is whatever ρ·V the shape gives.
+// MassMode::kFit (default) the population bodies are then fitted with ρ·V as one more
+// measurement (volume is a fitted quantity at the calibrated density); with kCalibrate body_mass
+// is left out of the fit and is whatever ρ·V the shape gives (ρ then from the kept bodies).
 #pragma once
 
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -61,10 +71,25 @@ struct PopulationOptions {
   int restarts = 3;           // extra starts for a fit that is not accepted
   int maxIterations = 60;     // solver iterations per start
   bool checkIntersections = true;
+  // Drop bodies with flipped triangles too (normal > 90° from the template's). Off by default:
+  // measured, they sit in deep creases (under the bust, under the belly, behind the armpit) of
+  // most fitted women without any two surface parts crossing; they are counted either way.
+  bool dropFlipped = false;
+  // Left and right halves may overlap by up to 2 × this where they touch (thighs, the natal
+  // cleft): skin in contact, which a mesh can only show as a shallow crossing. Deeper crossings,
+  // any crossing of two parts on one side (breast into torso) and arms inside the body drop it.
+  double contactDepthMm = 2.5;
+  // A self-intersecting body is fitted once more with every modifier's range (and breast size's)
+  // shrunk to this fraction around its prior; 0 (the default) turns the retry off. Measured at
+  // 0.6: 51 of 55 retried women then missed their measurements (median 0.24 SD), so the retry
+  // only turned drops into failed fits.
+  double tighterRetry = 0;
   // Measurements drawn and reported but left out of the fit (and of its acceptance test).
   std::vector<std::string> unfitted = {"head_circumference", "arm_length"};
   // Sliders fitted besides freeSliders(sex), bounded to [−1, 1] (modifiers).
   std::vector<std::string> extraSliders;
+  // Bounds replacing freeSliders()' for the named sliders: name → (lo, hi).
+  std::map<std::string, std::pair<double, double>> boundOverrides;
   // Called from worker threads as candidates finish (done, total so far); may be empty.
   std::function<void(std::size_t, std::size_t)> progress;
 };
@@ -86,7 +111,8 @@ struct FitStats {
   int starts = 0;       // 1 + restarts used
   double maxResidualSd = 0;
   double rmsResidualSd = 0;
-  double seconds = 0;  // wall time of this fit (not written to the file)
+  double seconds = 0;      // wall time of this fit (not written to the file)
+  bool tightened = false;  // refitted within tighter bounds after a self-intersection
 };
 
 struct PopulationBody {
@@ -117,8 +143,14 @@ struct Population {
   // Counts over the candidates fitted for the population (the pilot not included).
   std::size_t candidates = 0, failedFits = 0, selfIntersecting = 0;
   std::vector<double> failedResidualsSd;  // max |residual| of each failed fit
-  // Bodies with at least one of each kind of self-intersection (SelfIntersectionReport).
+  // Fitted candidates with at least one of each kind of problem (SelfIntersectionReport),
+  // dropped or not; and kept bodies with flipped triangles (PopulationOptions::dropFlipped).
   std::size_t flippedBodies = 0, midlineBodies = 0, armInsideBodies = 0, intersectingBodies = 0;
+  std::size_t keptWithFlips = 0;
+  std::size_t tightened = 0, keptTightened = 0;  // retried within tighter bounds; kept of those
+  std::size_t sameSideBodies = 0;                // with same-side triangle pairs (dropped)
+  std::size_t cleftOnlyBodies = 0;      // with crossing pairs in the natal cleft only (kept)
+  std::vector<double> midlineDepthsMm;  // of every fitted candidate whose halves cross
   // Timing (wall seconds; not written to the file, so the bytes stay deterministic).
   double fitSeconds = 0, checkSeconds = 0, totalSeconds = 0;
 };
@@ -153,7 +185,9 @@ struct Comparison {
   std::string worstPair;
   bool withinTargets() const;  // 0.1 SD, 10 %, 0.1 (issue 4)
 };
-Comparison compare(const Population& population, const AnsurStats& stats);
+// `targets`: compare the sampled targets of the kept bodies instead of what they achieved (the
+// part of the difference that is sampling and dropping, not fitting).
+Comparison compare(const Population& population, const AnsurStats& stats, bool targets = false);
 // A fixed-width text table of the comparison.
 std::string formatComparison(const Comparison& comparison);
 

@@ -114,26 +114,50 @@ Result<SelfIntersectionChecker> SelfIntersectionChecker::create(const Mesh& temp
   for (std::size_t v = 0; v < n; ++v)
     ignored[v] = p[v].y() > headY || p[v].y() < footY || (arm[v] && p[v].y() < handY);
   c.ignoredTriangle_.assign(templateMesh.triangleCount(), false);
+  // The natal cleft: within 40 mm of the midline on the template, behind the crotch, from 30 mm
+  // below it up to the back waist. The buttocks touch there; the mesh shows contact as a shallow
+  // fold.
+  double backWaistY = 0, crotchZ = 0;
+  const Landmark* crotch = nullptr;
+  for (const Landmark& l : set.landmarks)
+    if (l.name == "crotch") crotch = &l;
+  if (!landmarkY("back_waist", backWaistY) || crotch == nullptr)
+    return Status(ErrorCode::kInvalidArgument,
+                  "self-intersection: the measurement set lacks crotch / back_waist");
+  for (std::size_t k = 0; k < crotch->vertices.size(); ++k)
+    crotchZ += crotch->weights[k] * p[crotch->vertices[k]].z();
+  constexpr double kCleftHalfWidthMm = 40;  // on the template, whose buttocks do not touch
+  c.cleftTriangle_.assign(templateMesh.triangleCount(), false);
+  for (std::size_t f = 0; f < templateMesh.triangleCount(); ++f) {
+    const Vector3d centroid = (p[idx[3 * f]] + p[idx[3 * f + 1]] + p[idx[3 * f + 2]]) / 3;
+    c.cleftTriangle_[f] = std::abs(centroid.x()) < kCleftHalfWidthMm &&
+                          centroid.y() > crotchY - 30 && centroid.y() < backWaistY &&
+                          centroid.z() < crotchZ;
+  }
+  c.leftTriangle_.assign(templateMesh.triangleCount(), false);
+  for (std::size_t f = 0; f < templateMesh.triangleCount(); ++f)
+    c.leftTriangle_[f] = p[idx[3 * f]].x() + p[idx[3 * f + 1]].x() + p[idx[3 * f + 2]].x() > 0;
   for (std::size_t f = 0; f < templateMesh.triangleCount(); ++f)
     c.ignoredTriangle_[f] =
         ignored[idx[3 * f]] && ignored[idx[3 * f + 1]] && ignored[idx[3 * f + 2]];
-  constexpr double kBelowCrotchMm = 10, kOffMidlineMm = 0.5;
+  constexpr double kOffMidlineMm = 0.5;
   for (uint32_t v = 0; v < n; ++v) {
     if (arm[v]) {
       if (!seam[v]) c.armProbes_.push_back(v);
-    } else if (p[v].x() > kOffMidlineMm && p[v].y() < crotchY - kBelowCrotchMm) {
-      c.leftLeg_.push_back(v);
+    } else if (p[v].x() > kOffMidlineMm && !ignored[v]) {
+      c.leftSide_.push_back(v);
     }
   }
   return c;
 }
 
 std::size_t SelfIntersectionChecker::intersectingPairs(const Mesh& mesh) {
-  return countIntersectingPairs(mesh, nullptr);
+  return countIntersectingPairs(mesh, nullptr, nullptr);
 }
 
-std::size_t SelfIntersectionChecker::countIntersectingPairs(const Mesh& mesh,
-                                                            const std::vector<bool>* ignored) {
+std::size_t SelfIntersectionChecker::countIntersectingPairs(
+    const Mesh& mesh, const std::vector<bool>* ignored,
+    std::vector<std::pair<uint32_t, uint32_t>>* pairs) {
   const std::size_t triangles = mesh.triangleCount();
   if (triangles == 0) return 0;
   const std::vector<Vector3d> p = positions(mesh);
@@ -198,14 +222,17 @@ std::size_t SelfIntersectionChecker::countIntersectingPairs(const Mesh& mesh,
             for (int u = 0; u < 3; ++u)
               for (int v = 0; v < 3; ++v) shared |= ti[u] == tj[v];
             if (shared) continue;
-            if (trianglesIntersect({p[ti[0]], p[ti[1]], p[ti[2]]}, {p[tj[0]], p[tj[1]], p[tj[2]]}))
+            if (trianglesIntersect({p[ti[0]], p[ti[1]], p[ti[2]]},
+                                   {p[tj[0]], p[tj[1]], p[tj[2]]})) {
               ++count;
+              if (pairs) pairs->emplace_back(std::min(i, j), std::max(i, j));
+            }
           }
       }
   return count;
 }
 
-SelfIntersectionReport SelfIntersectionChecker::check(const Mesh& body) const {
+SelfIntersectionReport SelfIntersectionChecker::check(const Mesh& body, bool where) const {
   SelfIntersectionReport report;
   const std::vector<Vector3d> p = positions(body);
   const auto& idx = body.indices;
@@ -214,12 +241,19 @@ SelfIntersectionReport SelfIntersectionChecker::check(const Mesh& body) const {
   for (std::size_t f = 0; f < triangles; ++f) {
     const uint32_t* t = &idx[3 * f];
     normal[f] = (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]);
-    if (!ignoredTriangle_[f] && normal[f].dot(templateNormals_[f]) < 0) ++report.flipped;
+    if (!ignoredTriangle_[f] && normal[f].dot(templateNormals_[f]) < 0) {
+      ++report.flipped;
+      if (where) report.flippedTriangles.push_back(static_cast<uint32_t>(f));
+    }
   }
   // Bodies are centred on their (mirror-symmetric) bounding box: the midline is x = 0.
   constexpr double kMidlineToleranceMm = 0.01;
-  for (uint32_t v : leftLeg_)
-    if (p[v].x() < -kMidlineToleranceMm) ++report.midline;
+  for (uint32_t v : leftSide_)
+    if (p[v].x() < -kMidlineToleranceMm) {
+      ++report.midline;
+      report.midlineDepthMm = std::max(report.midlineDepthMm, -p[v].x());
+      if (where) report.midlineVertices.push_back(v);
+    }
 
   // Arm probes: a 2D grid over (y, z) of the non-arm triangles, rays along ±x.
   Eigen::Vector2d lo(std::numeric_limits<double>::infinity(),
@@ -260,9 +294,18 @@ SelfIntersectionReport SelfIntersectionChecker::check(const Mesh& body) const {
       const double s = rayTriangle(o, d, 1e5, p[t[0]], p[t[1]], p[t[2]]);
       if (s > 1e-6 && s < best) best = s, bestFace = f;
     }
-    if (bestFace >= 0 && normal[bestFace].dot(d) > 0) ++report.armInside;
+    if (bestFace >= 0 && normal[bestFace].dot(d) > 0) {
+      ++report.armInside;
+      if (where) report.armInsideVertices.push_back(v);
+    }
   }
-  report.intersecting = countIntersectingPairs(body, &ignoredTriangle_);
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  report.intersecting = countIntersectingPairs(body, &ignoredTriangle_, &pairs);
+  auto centroidX = [&](uint32_t f) {
+    return p[idx[3 * f]].x() + p[idx[3 * f + 1]].x() + p[idx[3 * f + 2]].x();
+  };
+  for (const auto& [a, b] : pairs) report.sameSidePairs += (centroidX(a) > 0) == (centroidX(b) > 0);
+  if (where) report.pairs = std::move(pairs);
   return report;
 }
 
