@@ -9,6 +9,7 @@ add_library(bodyfit_core STATIC
   src/geometry/shortest_path.cpp
   src/measure/measurement_set.cpp
   src/measure/measure.cpp
+  src/measure/explain.cpp
   src/body/body_basis.cpp
   src/body/macro_weights.cpp
   src/body/body_jacobian.cpp

@@ -1,21 +1,30 @@
 // embind layer: converts between JS values and core types and delegates; no logic lives here
-// (DESIGN.md: manifold's bindings.cpp idiom). Raw functions carry a leading underscore; the
-// friendly API is wasm/src/index.js. Fallible calls return {code, message, ...payload} and never
-// throw; arrays are copied out of wasm memory (.slice()) so callers never hold live views.
+// (DESIGN.md: manifold's bindings.cpp idiom). Raw names carry a leading underscore; the friendly
+// API, the argument checks and the error class live in wasm/src/index.js. Fallible calls return
+// {code, message, ...payload} and never throw; arrays are copied out of wasm memory (.slice()) so
+// callers never hold live views. The one long-lived handle is _Model (JS calls delete()).
 #include <emscripten/bind.h>
+#include <emscripten/heap.h>
 #include <emscripten/val.h>
+#include <malloc.h>
 
+#include <chrono>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "bodyfit/estimate.h"
+#include "bodyfit/explain.h"
+#include "bodyfit/measure.h"
 #include "bodyfit/mesh_codec.h"
+#include "bodyfit/model.h"
 #include "bodyfit/status.h"
 
 namespace {
 
 using emscripten::val;
 
-constexpr const char* kVersion = "0.1.0";
+constexpr const char* kVersion = "0.2.0";
 
 template <typename T>
 val copyOut(const std::vector<T>& v) {
@@ -29,8 +38,16 @@ val statusObject(const bodyfit::Status& status) {
   return out;
 }
 
+val okObject() { return statusObject(bodyfit::Status::ok()); }
+
+val xyz(const Eigen::Vector3d& p) {
+  val out = val::array();
+  for (int i = 0; i < 3; ++i) out.call<void>("push", p[i]);
+  return out;
+}
+
 val meshObject(const bodyfit::Mesh& mesh) {
-  val out = statusObject(bodyfit::Status::ok());
+  val out = okObject();
   out.set("positions", copyOut(mesh.positions));
   out.set("indices", copyOut(mesh.indices));
   return out;
@@ -43,6 +60,162 @@ val decodeMesh(const val& bytes) {
   return mesh.isOk() ? meshObject(mesh.value()) : statusObject(mesh.status());
 }
 
+val measurementInfoObject(const bodyfit::MeasurementInfo& m, int index) {
+  val out = val::object();
+  out.set("name", m.name);
+  out.set("index", index);
+  out.set("kind", std::string(bodyfit::measurementKindName(m.kind)));
+  out.set("description", m.description);
+  out.set("unit", m.unit);
+  out.set("allowance", m.allowance);
+  out.set("populationMean", m.populationMean);
+  out.set("populationSd", m.populationSd);
+  out.set("min", m.min);
+  out.set("max", m.max);
+  return out;
+}
+
+val explainObject(const bodyfit::MeasurementDefinition& d, const bodyfit::MeasurementResult& r) {
+  std::vector<float> points;
+  for (const Eigen::Vector3d& p : r.explain.points)
+    for (int i = 0; i < 3; ++i) points.push_back(static_cast<float>(p[i]));
+  const bool girth = d.kind == bodyfit::MeasurementKind::kGirth;
+  val out = val::object();
+  out.set("name", d.name);
+  out.set("kind", std::string(bodyfit::measurementKindName(d.kind)));
+  out.set("value", r.value);
+  out.set("points", copyOut(points));
+  out.set("closed", girth);
+  if (girth) {
+    val plane = val::object();
+    plane.set("origin", xyz(r.explain.planeOrigin));
+    plane.set("normal", xyz(r.explain.planeNormal));
+    out.set("plane", plane);
+  } else {
+    out.set("plane", val::null());
+  }
+  return out;
+}
+
+double msSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+// A loaded shape model with what every estimate reuses. JS: new _Model(), then _load(bytes).
+class Model {
+ public:
+  // {code, message}; on Ok the model is ready.
+  val load(const val& bytes) {
+    const std::vector<uint8_t> data = emscripten::convertJSArrayToNumberVector<uint8_t>(bytes);
+    auto model = bodyfit::ShapeModel::fromBytes(data.data(), data.size());
+    if (!model.isOk()) return statusObject(model.status());
+    auto estimator = bodyfit::Estimator::create(model.value());
+    if (!estimator.isOk()) return statusObject(estimator.status());
+    auto explainer = bodyfit::Explainer::create(model.value());
+    if (!explainer.isOk()) return statusObject(explainer.status());
+    estimator_.emplace(std::move(estimator).value());
+    explainer_.emplace(std::move(explainer).value());
+    return okObject();
+  }
+
+  // {sex, measurementNames, measurements, vertexCount, triangleCount, faces, components,
+  //  meanPositions, meanNormals}.
+  val info() const {
+    const bodyfit::ShapeModel& model = estimator_->model();
+    val out = val::object();
+    out.set("sex", bodyfit::modelSex(model));
+    val names = val::array();
+    for (const std::string& n : model.measurementNames()) names.call<void>("push", n);
+    out.set("measurementNames", names);
+    val measurements = val::array();
+    const std::vector<bodyfit::MeasurementInfo> infos = bodyfit::describeMeasurements(model);
+    for (std::size_t i = 0; i < infos.size(); ++i)
+      measurements.call<void>("push", measurementInfoObject(infos[i], static_cast<int>(i)));
+    out.set("measurements", measurements);
+    out.set("vertexCount", model.vertexCount());
+    out.set("triangleCount", model.triangleCount());
+    out.set("faces", copyOut(model.faces()));
+    out.set("components", model.components());
+    const bodyfit::Mesh mean = model.meanMesh();
+    out.set("meanPositions", copyOut(mean.positions));
+    out.set("meanNormals", copyOut(bodyfit::vertexNormals(mean)));
+    return out;
+  }
+
+  // names: string[]; values: Float64Array of the same length (checked in JS); timeBudgetMs 0 for
+  // none. {code, message} or Ok with positions, normals, requested, achieved, predicted, explain,
+  // timings, warnings, converged, iterations.
+  val estimate(const val& names, const val& values, const std::string& stages, bool explain,
+               double timeBudgetMs) const {
+    const auto start = std::chrono::steady_clock::now();
+    const auto keys = emscripten::vecFromJSArray<std::string>(names);
+    const auto numbers = emscripten::convertJSArrayToNumberVector<double>(values);
+    bodyfit::MeasurementValues measurements;
+    for (std::size_t i = 0; i < keys.size() && i < numbers.size(); ++i)
+      measurements[keys[i]] = numbers[i];
+    const auto parsedStages = bodyfit::parseStages(stages);
+    if (!parsedStages.isOk()) return statusObject(parsedStages.status());
+    bodyfit::EstimateOptions options;
+    options.stages = parsedStages.value();
+    options.timeBudgetMs = timeBudgetMs;
+    const auto result = estimator_->estimate(measurements, options);
+    if (!result.isOk()) return statusObject(result.status());
+    const bodyfit::Estimate& e = result.value();
+
+    val out = okObject();
+    out.set("positions", copyOut(e.mesh.positions));
+    val requested = val::object(), achieved = val::object(), predicted = val::object();
+    for (const auto& [name, value] : e.requested) requested.set(name, value);
+    for (const auto& [name, value] : e.achieved) achieved.set(name, value);
+    for (const auto& [name, p] : e.predicted) {
+      val prediction = val::object();
+      prediction.set("mean", p.mean);
+      prediction.set("sd", p.sd);
+      predicted.set(name, prediction);
+    }
+    out.set("requested", requested);
+    out.set("achieved", achieved);
+    out.set("predicted", predicted);
+    val warnings = val::array();
+    for (const std::string& w : e.warnings) warnings.call<void>("push", w);
+
+    const auto explainStart = std::chrono::steady_clock::now();
+    out.set("normals", copyOut(bodyfit::vertexNormals(e.mesh)));
+    val explained = val::object();
+    if (explain) {
+      const auto geometry = explainer_->explain(e.mesh);
+      if (geometry.isOk()) {
+        const auto& definitions = estimator_->model().definitions().measurements;
+        for (std::size_t i = 0; i < definitions.size(); ++i)
+          explained.set(definitions[i].name, explainObject(definitions[i], geometry.value()[i]));
+      } else {
+        warnings.call<void>("push", "no explain geometry: " + geometry.status().message());
+      }
+    }
+    out.set("explain", explained);
+    val timings = val::object();
+    timings.set("linear", e.timings.linearMs);
+    timings.set("pca", e.timings.pcaMs);
+    timings.set("full", e.timings.fullMs);
+    timings.set("measure", e.timings.measureMs);
+    timings.set("explain", msSince(explainStart));
+    timings.set("total", msSince(start));
+    out.set("timings", timings);
+    out.set("warnings", warnings);
+    out.set("converged", e.converged);
+    val iterations = val::object();
+    iterations.set("pca", e.pcaIterations);
+    iterations.set("full", e.refineIterations);
+    out.set("iterations", iterations);
+    return out;
+  }
+
+ private:
+  std::optional<bodyfit::Estimator> estimator_;
+  std::optional<bodyfit::Explainer> explainer_;
+};
+
 // Every error code name, in enum order: the JS layer's code union is tested against it.
 val errorCodes() {
   val names = val::array();
@@ -52,12 +225,30 @@ val errorCodes() {
   return names;
 }
 
+// {heapBytes, allocatedBytes}: the linear memory size and what malloc holds in it (leak tests).
+val memory() {
+  val out = val::object();
+  out.set("heapBytes", emscripten_get_heap_size());
+  out.set("allocatedBytes", mallinfo().uordblks);
+  return out;
+}
+
 std::string version() { return kVersion; }
+
+// The worker's crash-restart test hook: a trap is a WebAssembly.RuntimeError, as a real crash.
+void trapForTesting() { __builtin_trap(); }
 
 }  // namespace
 
 EMSCRIPTEN_BINDINGS(bodyfit) {
   emscripten::function("_decodeMesh", &decodeMesh);
   emscripten::function("_errorCodes", &errorCodes);
+  emscripten::function("_memory", &memory);
   emscripten::function("_version", &version);
+  emscripten::function("_trapForTesting", &trapForTesting);
+  emscripten::class_<Model>("_Model")
+      .constructor<>()
+      .function("_load", &Model::load)
+      .function("_info", &Model::info)
+      .function("_estimate", &Model::estimate);
 }

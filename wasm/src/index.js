@@ -1,13 +1,29 @@
 // The public entry of the bodyfit package: the same import works in browsers, Web Workers and
 // Node >= 20. The wasm module is built for web and worker environments (TOOLCHAIN.md); under
-// node the loader reads the .wasm itself and hands it over as wasmBinary.
+// node the loader reads the .wasm itself and hands it over as wasmBinary. This file is the
+// friendly layer over the raw embind names (manifold's bindings.js idiom): argument checks,
+// BodyfitError, plain result objects; the types and their documentation are in ../index.d.ts.
 import createBodyfitModule from "../dist/bodyfit_core.mjs";
-import { BodyfitError, ERROR_CODES, unwrap } from "./errors.js";
+import { asBytes, checkMeasurements, checkOptions, readSource } from "./args.js";
+import {
+  BodyfitError,
+  ERROR_CODES,
+  SupersededError,
+  WorkerCrashedError,
+  unwrap,
+} from "./errors.js";
 
-export { BodyfitError, ERROR_CODES };
+export { BodyfitError, ERROR_CODES, SupersededError, WorkerCrashedError };
+export { createBodyfitWorker } from "./worker_client.js";
 
 const isNode = typeof process !== "undefined" && !!process.versions?.node;
 let defaultInstance = null;
+
+// Frees the wasm side of a model that was garbage-collected without dispose().
+const unreleased =
+  typeof FinalizationRegistry === "function"
+    ? new FinalizationRegistry((handle) => handle.delete())
+    : null;
 
 async function nodeWasmBinary() {
   // A computed specifier keeps bundlers (Vite) from trying to resolve node builtins for the web.
@@ -16,10 +32,70 @@ async function nodeWasmBinary() {
   return readFile(new URL("../dist/bodyfit_core.wasm", import.meta.url));
 }
 
-function asBytes(bytes, what) {
-  if (bytes instanceof Uint8Array) return bytes;
-  if (bytes instanceof ArrayBuffer) return new Uint8Array(bytes);
-  throw new TypeError(`${what} must be a Uint8Array or an ArrayBuffer, got ${typeof bytes}`);
+function now() {
+  return globalThis.performance?.now() ?? Date.now();
+}
+
+class Model {
+  #handle;
+  #faces;
+
+  constructor(handle) {
+    this.#handle = handle;
+    const info = handle._info();
+    this.sex = info.sex === "female" || info.sex === "male" ? info.sex : null;
+    this.measurementNames = Object.freeze(info.measurementNames);
+    this.measurements = Object.freeze(info.measurements.map((m) => Object.freeze(m)));
+    this.vertexCount = info.vertexCount;
+    this.triangleCount = info.triangleCount;
+    this.components = info.components;
+    this.faces = info.faces;
+    this.#faces = info.faces.slice();
+    this.meanBody = {
+      positions: info.meanPositions,
+      indices: info.faces.slice(),
+      normals: info.meanNormals,
+      vertexCount: info.vertexCount,
+      triangleCount: info.triangleCount,
+    };
+    unreleased?.register(this, handle, this);
+  }
+
+  get disposed() {
+    return this.#handle === null;
+  }
+
+  estimate(measurements, options) {
+    const { names, values } = checkMeasurements(measurements);
+    const { stages, explain, timeBudgetMs } = checkOptions(options);
+    if (this.#handle === null)
+      throw new BodyfitError("InvalidArgument", "this model has been disposed");
+    const start = now();
+    const raw = unwrap(this.#handle._estimate(names, values, stages, explain, timeBudgetMs));
+    return {
+      positions: raw.positions,
+      indices: this.#faces.slice(),
+      normals: raw.normals,
+      vertexCount: this.vertexCount,
+      triangleCount: this.triangleCount,
+      stages,
+      requested: raw.requested,
+      achieved: raw.achieved,
+      predicted: raw.predicted,
+      explain: raw.explain,
+      timings: { ...raw.timings, total: now() - start },
+      warnings: raw.warnings,
+      converged: raw.converged,
+      iterations: raw.iterations,
+    };
+  }
+
+  dispose() {
+    if (this.#handle === null) return;
+    unreleased?.unregister(this);
+    this.#handle.delete();
+    this.#handle = null;
+  }
 }
 
 class Bodyfit {
@@ -27,6 +103,22 @@ class Bodyfit {
   constructor(raw) {
     this.#raw = raw;
     this.version = raw._version();
+  }
+
+  async loadModel(source) {
+    return this.loadModelBytes(await readSource(source));
+  }
+
+  loadModelBytes(bytes) {
+    const data = asBytes(bytes, "model bytes");
+    const handle = new this.#raw._Model();
+    try {
+      unwrap(handle._load(data));
+      return new Model(handle);
+    } catch (e) {
+      handle.delete();
+      throw e;
+    }
   }
 
   /** Decodes a .bfm mesh (bodyfit's binary mesh) into arrays three.js can draw. */
@@ -43,6 +135,15 @@ class Bodyfit {
   /** The C++ error code names, as the module itself reports them. */
   errorCodes() {
     return this.#raw._errorCodes();
+  }
+
+  memory() {
+    return this.#raw._memory();
+  }
+
+  /** Test hook of the worker's crash restart: traps (WebAssembly.RuntimeError). Not public. */
+  _trapForTesting() {
+    this.#raw._trapForTesting();
   }
 }
 
@@ -61,6 +162,9 @@ async function instantiate(options) {
 export function createBodyfit(options = {}) {
   if (options === null || typeof options !== "object")
     throw new TypeError("createBodyfit(options): options must be an object");
+  if (options.wasmUrl !== undefined && typeof options.wasmUrl !== "string")
+    if (!(options.wasmUrl instanceof URL))
+      throw new TypeError("createBodyfit(options): wasmUrl must be a string or a URL");
   if (options.wasmUrl || options.wasmBinary) return instantiate(options);
   if (!defaultInstance) {
     defaultInstance = instantiate(options);

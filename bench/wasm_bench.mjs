@@ -1,0 +1,132 @@
+// The wasm module's speed next to the native core, and its size (issue #6 goals: full ≤ 50 ms in
+// wasm, wasm / native ≤ 1.5, wasm ≤ 300 KB gzip). Run: node bench/wasm_bench.mjs (or ./dev bench).
+//   BODYFIT_MODEL=path   the model (default data/models/female.bfmodel)
+//   BENCH_REPS=n         timed estimates per case and stage (default 25, after 5 warm-up runs)
+//   BENCH_NATIVE=0       skip the native side (it runs build/bin/bodyfit estimate per input)
+// Times are medians. "core" is the sum of the estimate's own stage timings (linear, pca, full,
+// measure) on both sides, so the ratio compares the same work; "call" is the whole JS call in
+// wasm (conversions, normals and, with explain, the explain pass included).
+import { execFileSync } from "node:child_process";
+import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+import { gzipSync } from "node:zlib";
+
+import { createBodyfit } from "bodyfit";
+
+const root = new URL("..", import.meta.url).pathname;
+const modelPath = process.env.BODYFIT_MODEL ?? join(root, "data/models/female.bfmodel");
+const reps = Number(process.env.BENCH_REPS ?? 25);
+const cli = join(root, "build/bin/bodyfit");
+const wasmPath = join(root, "wasm/dist/bodyfit_core.wasm");
+
+const cases = {
+  "stature+waist": { stature: 1700, waist_circumference: 820 },
+  "5 measurements": {
+    stature: 1650,
+    chest_circumference: 900,
+    waist_circumference: 760,
+    hip_circumference: 1000,
+    body_mass: 62,
+  },
+  "10 measurements": {
+    stature: 1720,
+    crotch_height: 800,
+    arm_length: 600,
+    shoulder_breadth: 390,
+    neck_circumference: 340,
+    chest_circumference: 960,
+    waist_circumference: 820,
+    hip_circumference: 1040,
+    thigh_circumference: 600,
+    body_mass: 70,
+  },
+};
+
+const median = (xs) => {
+  const s = [...xs].sort((a, b) => a - b);
+  return s.length % 2 ? s[(s.length - 1) / 2] : (s[s.length / 2 - 1] + s[s.length / 2]) / 2;
+};
+const coreMs = (t) => t.linear + t.pca + t.full + t.measure;
+const fmt = (x) => (x === undefined ? "-" : x.toFixed(2));
+
+if (!existsSync(modelPath)) {
+  console.error(`no model at ${modelPath} (set BODYFIT_MODEL)`);
+  process.exit(1);
+}
+const bodyfit = await createBodyfit();
+const model = await bodyfit.loadModel(modelPath);
+
+function wasmRun(measurements, stages, explain) {
+  for (let i = 0; i < 5; i++) model.estimate(measurements, { stages, explain });
+  const core = [];
+  const call = [];
+  for (let i = 0; i < reps; i++) {
+    const r = model.estimate(measurements, { stages, explain });
+    core.push(coreMs(r.timings));
+    call.push(r.timings.total);
+  }
+  return { core: median(core), call: median(call) };
+}
+
+function nativeRun(measurements, stages) {
+  if (process.env.BENCH_NATIVE === "0" || !existsSync(cli)) return undefined;
+  const dir = mkdtempSync(join(tmpdir(), "bodyfit-bench-"));
+  try {
+    writeFileSync(join(dir, "in.json"), JSON.stringify(measurements));
+    const times = [];
+    const n = Math.max(5, Math.ceil(reps / 2));
+    for (let i = 0; i < n; i++) {
+      execFileSync(
+        cli,
+        [
+          "estimate",
+          ...["--model", modelPath, "--measurements", join(dir, "in.json")],
+          ...["--out", join(dir, "body.obj"), "--report", join(dir, "r.json"), "--stages", stages],
+        ],
+        { stdio: "ignore" },
+      );
+      const t = JSON.parse(readFileSync(join(dir, "r.json"), "utf8")).timings_ms;
+      times.push(t.linear + t.pca + t.full + t.measure);
+    }
+    return median(times);
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+}
+
+const wasm = readFileSync(wasmPath);
+console.log(`model ${modelPath}, ${model.vertexCount} vertices, ${model.components} components`);
+console.log(
+  `wasm size: ${(wasm.length / 1024).toFixed(1)} KB raw, ${(gzipSync(wasm, { level: 9 }).length / 1024).toFixed(1)} KB gzip (-9); ` +
+    `bodyfit_core.mjs ${(readFileSync(wasmPath.replace(/\.wasm$/, ".mjs")).length / 1024).toFixed(1)} KB`,
+);
+console.log(`medians of ${reps} (native: of ${Math.max(5, Math.ceil(reps / 2))} CLI runs), ms`);
+console.log(
+  ["case".padEnd(16), "stages", "wasm core", "wasm call", "+explain", "native", "ratio"].join("\t"),
+);
+const ratios = { linear: [], full: [] };
+for (const [name, measurements] of Object.entries(cases)) {
+  for (const stages of ["linear", "full"]) {
+    const plain = wasmRun(measurements, stages, false);
+    const explained = wasmRun(measurements, stages, true);
+    const native = nativeRun(measurements, stages);
+    const ratio = native ? plain.core / native : undefined;
+    if (ratio) ratios[stages].push(ratio);
+    console.log(
+      [
+        name.padEnd(16),
+        stages,
+        fmt(plain.core),
+        fmt(plain.call),
+        fmt(explained.call),
+        fmt(native),
+        ratio ? ratio.toFixed(2) : "-",
+      ].join("\t"),
+    );
+  }
+}
+for (const stages of ["linear", "full"])
+  if (ratios[stages].length)
+    console.log(`median wasm/native ratio, ${stages}: ${median(ratios[stages]).toFixed(2)}`);
+model.dispose();

@@ -1,0 +1,299 @@
+// The main-thread client of bodyfit/worker (index.d.ts: createBodyfitWorker). Three rules:
+//   1. Latest wins, per model: at most one estimate is in the worker at a time; an estimate not
+//      sent yet is replaced by a newer one for the same model (the old promise rejects with
+//      SupersededError). One already running completes, so results arrive in request order and
+//      a UI being dragged still updates at the worker's pace.
+//   2. A crashed module (the worker reports a WebAssembly.RuntimeError, throws an uncaught error
+//      or exits) is replaced: the requests it held reject with WorkerCrashedError, a new worker
+//      starts, every live model is loaded again from the bytes kept here, and queued estimates go
+//      on.
+//   3. Argument shapes are checked here, before posting (TypeError as on the main thread).
+import { checkMeasurements, checkOptions, readSource } from "./args.js";
+import { BodyfitError, SupersededError, WorkerCrashedError, errorFromData } from "./errors.js";
+
+const isNode = typeof process !== "undefined" && !!process.versions?.node;
+
+/** A node:worker_threads Worker behind the DOM Worker interface the client uses. */
+async function nodeWorker(url) {
+  const threads = "node:worker_threads";
+  const { Worker } = await import(/* @vite-ignore */ threads);
+  const worker = new Worker(url instanceof URL ? url : new URL(url));
+  const adapter = {
+    onmessage: null,
+    onerror: null,
+    terminated: false,
+    postMessage: (message, transfer) => worker.postMessage(message, transfer),
+    terminate: () => {
+      adapter.terminated = true;
+      worker.terminate();
+    },
+  };
+  worker.on("message", (data) => adapter.onmessage?.({ data }));
+  worker.on("error", (error) => adapter.onerror?.({ message: error?.message, error }));
+  worker.on("exit", (code) => {
+    if (!adapter.terminated) adapter.onerror?.({ message: `worker exited with code ${code}` });
+  });
+  return adapter;
+}
+
+async function spawn(options) {
+  if (options.createWorker) return options.createWorker();
+  if (isNode) return nodeWorker(options.workerUrl ?? new URL("./worker.js", import.meta.url));
+  if (options.workerUrl) return new Worker(options.workerUrl, { type: "module" });
+  // This literal form is what Vite (and webpack, Parcel) recognise and bundle.
+  return new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
+}
+
+class WorkerClient {
+  #options;
+  #worker = null;
+  #nextId = 1;
+  #nextModelId = 1;
+  #requests = new Map(); // id -> {resolve, reject}
+  #models = new Map(); // modelId -> {bytes, model}
+  #pending = new Map(); // modelId -> queued estimate {message, resolve, reject}
+  #inFlight = null; // the estimate request id in the worker
+  #ready = null; // resolves when the worker is up with every live model loaded
+  #state = "starting"; // starting | ready | restarting | broken | disposed
+  version = "";
+  restarts = 0;
+  onrestart = null;
+
+  constructor(options) {
+    this.#options = options;
+  }
+
+  async start() {
+    this.#ready = this.#boot([]);
+    await this.#ready;
+    return this;
+  }
+
+  async #boot(models) {
+    const worker = await spawn(this.#options);
+    this.#worker = worker;
+    worker.onmessage = (event) => this.#onMessage(worker, event.data);
+    worker.onerror = (event) => {
+      event?.preventDefault?.();
+      this.#crash(worker, event?.message ?? String(event?.error ?? "worker error"));
+    };
+    const wasmUrl = this.#options.wasmUrl ? String(this.#options.wasmUrl) : undefined;
+    const ready = await this.#send({ type: "init", wasmUrl });
+    this.version = ready.version;
+    for (const [modelId, entry] of models) await this.#sendModel(modelId, entry.bytes);
+    this.#state = "ready";
+    this.#pump();
+  }
+
+  #send(message, transfer = []) {
+    const id = this.#nextId++;
+    return new Promise((resolve, reject) => {
+      this.#requests.set(id, { resolve, reject });
+      this.#worker.postMessage({ ...message, id }, transfer);
+    });
+  }
+
+  #sendModel(modelId, bytes) {
+    const copy = bytes.slice();
+    return this.#send({ type: "loadModel", modelId, bytes: copy.buffer }, [copy.buffer]);
+  }
+
+  #onMessage(worker, response) {
+    if (worker !== this.#worker) return;
+    if (response.type === "crashed") return this.#crash(worker, response.message);
+    const request = this.#requests.get(response.id);
+    if (!request) return;
+    this.#requests.delete(response.id);
+    if (response.type === "error") request.reject(errorFromData(response.error));
+    else request.resolve(response);
+  }
+
+  #crash(worker, message) {
+    if (worker !== this.#worker || this.#state === "disposed") return;
+    worker.onmessage = worker.onerror = null;
+    worker.terminate();
+    this.#worker = null;
+    const failed = [...this.#requests.values()];
+    this.#requests.clear();
+    this.#inFlight = null;
+    for (const r of failed) r.reject(new WorkerCrashedError(message));
+    if (this.#state !== "ready") {
+      // It crashed while starting or restarting: give up rather than loop.
+      this.#state = "broken";
+      this.#rejectQueued(() => new WorkerCrashedError(message));
+      return;
+    }
+    this.#state = "restarting";
+    this.restarts++;
+    this.#ready = this.#boot([...this.#models]).then(
+      () => this.onrestart?.(this.restarts),
+      (e) => {
+        this.#state = "broken";
+        this.#rejectQueued(() => new WorkerCrashedError(`restart failed: ${e.message}`));
+      },
+    );
+  }
+
+  #rejectQueued(makeError) {
+    const queued = [...this.#pending.values()];
+    this.#pending.clear();
+    for (const q of queued) q.reject(makeError());
+  }
+
+  #pump() {
+    if (this.#state !== "ready" || this.#inFlight !== null) return;
+    const next = this.#pending.entries().next();
+    if (next.done) return;
+    const [modelId, queued] = next.value;
+    this.#pending.delete(modelId);
+    const id = this.#nextId;
+    this.#inFlight = id;
+    const settle = () => {
+      if (this.#inFlight === id) this.#inFlight = null;
+      this.#pump();
+    };
+    this.#send(queued.message).then(
+      (response) => {
+        queued.resolve(response.result);
+        settle();
+      },
+      (error) => {
+        queued.reject(error);
+        settle();
+      },
+    );
+  }
+
+  #usable() {
+    if (this.#state === "disposed") throw new BodyfitError("InvalidArgument", "worker disposed");
+    if (this.#state === "broken")
+      throw new WorkerCrashedError("the worker crashed and could not be restarted");
+  }
+
+  async loadModel(source) {
+    this.#usable();
+    const bytes = (await readSource(source)).slice();
+    await this.#ready;
+    this.#usable();
+    const modelId = this.#nextModelId++;
+    const { info } = await this.#sendModel(modelId, bytes);
+    const model = this.#makeModel(modelId, info);
+    this.#models.set(modelId, { bytes, model });
+    return model;
+  }
+
+  #estimate(modelId, measurements, options) {
+    return new Promise((resolve, reject) => {
+      checkMeasurements(measurements); // throws into the promise: TypeError before posting
+      const checked = checkOptions(options);
+      this.#usable();
+      if (!this.#models.has(modelId))
+        throw new BodyfitError("InvalidArgument", "this model has been disposed");
+      const message = {
+        type: "estimate",
+        modelId,
+        measurements: { ...measurements },
+        options: {
+          stages: checked.stages,
+          explain: checked.explain,
+          ...(checked.timeBudgetMs > 0 ? { timeBudgetMs: checked.timeBudgetMs } : {}),
+        },
+      };
+      this.#pending.get(modelId)?.reject(new SupersededError());
+      this.#pending.delete(modelId); // a newer request goes to the back of the queue
+      this.#pending.set(modelId, { message, resolve, reject });
+      this.#pump();
+    });
+  }
+
+  #disposeModel(modelId) {
+    if (!this.#models.delete(modelId)) return;
+    this.#pending.get(modelId)?.reject(new SupersededError("the model was disposed"));
+    this.#pending.delete(modelId);
+    if (this.#state === "ready") this.#send({ type: "disposeModel", modelId }).catch(() => {}); // a dead worker frees it all
+  }
+
+  #makeModel(modelId, info) {
+    const client = this;
+    let disposed = false;
+    return {
+      ...info,
+      measurementNames: Object.freeze(info.measurementNames),
+      measurements: Object.freeze(info.measurements.map((m) => Object.freeze(m))),
+      get disposed() {
+        return disposed;
+      },
+      estimate(measurements, options) {
+        return client.#estimate(modelId, measurements, options);
+      },
+      dispose() {
+        disposed = true;
+        client.#disposeModel(modelId);
+      },
+    };
+  }
+
+  /** Test hook: makes the module trap; resolves once the worker has been restarted. */
+  async crashForTesting() {
+    this.#usable();
+    if (this.#state !== "ready") await this.#ready; // else post now, before later requests
+    await this.#send({ type: "crashForTesting" }).catch((e) => {
+      if (!(e instanceof WorkerCrashedError)) throw e;
+    });
+    await this.#ready;
+  }
+
+  dispose() {
+    if (this.#state === "disposed") return;
+    this.#state = "disposed";
+    this.#worker?.terminate();
+    this.#worker = null;
+    const failed = [...this.#requests.values()];
+    this.#requests.clear();
+    for (const r of failed) r.reject(new SupersededError("the worker was disposed"));
+    this.#rejectQueued(() => new SupersededError("the worker was disposed"));
+    this.#models.clear();
+  }
+}
+
+/** Starts a worker and resolves once its wasm module is loaded (index.d.ts). */
+export async function createBodyfitWorker(options = {}) {
+  if (options === null || typeof options !== "object")
+    throw new TypeError("createBodyfitWorker(options): options must be an object");
+  for (const key of ["wasmUrl", "workerUrl"])
+    if (options[key] !== undefined && typeof options[key] !== "string")
+      if (!(options[key] instanceof URL))
+        throw new TypeError(`createBodyfitWorker(options): ${key} must be a string or a URL`);
+  if (options.createWorker !== undefined && typeof options.createWorker !== "function")
+    throw new TypeError("createBodyfitWorker(options): createWorker must be a function");
+  const client = new WorkerClient(options);
+  try {
+    await client.start();
+  } catch (e) {
+    client.dispose();
+    throw e;
+  }
+  return publicApi(client);
+}
+
+/** The BodyfitWorker object: the client's public surface only. */
+function publicApi(client) {
+  return {
+    get version() {
+      return client.version;
+    },
+    get restarts() {
+      return client.restarts;
+    },
+    get onrestart() {
+      return client.onrestart;
+    },
+    set onrestart(callback) {
+      client.onrestart = callback;
+    },
+    loadModel: (source) => client.loadModel(source),
+    dispose: () => client.dispose(),
+    /** Not public (not in index.d.ts): the crash-restart tests' way to crash the module. */
+    _crashForTesting: () => client.crashForTesting(),
+  };
+}
