@@ -1,125 +1,501 @@
-// Page entry: loads the bodyfit wasm module and the default body asset, shows the body.
-// State is mirrored on <body data-state="loading|ready|error"> and on window.__bodyfit (a test hook).
-import { createBodyfit, BodyfitError } from "bodyfit";
-import bodyUrl from "./generated/default_body.bfm?url";
+// Page entry: wires the viewer, the measurement editor and the estimator (a Web Worker) together.
+// State is mirrored on <body data-state="loading|ready|error"> and on window.__bodyfit (a test
+// hook). While a slider moves, a linear estimate runs once per frame; on release, the full one.
+import { BodyfitError, WorkerCrashedError } from "bodyfit";
 import { Viewer } from "./viewer.js";
+import { MeasurementEditor } from "./editor.js";
+import { Engine } from "./engine.js";
+import { kPresets, kDefaultPreset, presetValues } from "./presets.js";
+import { encodeState, decodeState } from "./url_state.js";
+import { labelOf, rangeOf, fitClass, quantise } from "./measurements.js";
+import { unitOf, formatNumber, formatValue } from "./units.js";
+import {
+  exportGlb,
+  exportObj,
+  exportStl,
+  measurementsJson,
+  parseMeasurementsJson,
+  download,
+} from "./exports.js";
 
 // The UI maps error codes to text; it never parses messages (DESIGN.md, "Errors").
 const kErrorText = {
-  ModuleLoad: "The bodyfit WebAssembly module failed to load.",
-  AssetFetch: "The default body could not be downloaded.",
-  ModelFormat: "The default body file is damaged or is not a bodyfit model.",
-  ModelVersion: "The default body file was made for a different version of bodyfit.",
+  Io: "The body model could not be downloaded.",
+  ModelFormat: "The body model file is damaged or is not a bodyfit model.",
+  ModelVersion: "The body model file was made for a different version of bodyfit.",
   WebGL: "WebGL is not available in this browser, so the body cannot be drawn.",
+  WorkerCrashed: "The body engine crashed and was restarted. Your measurements are kept.",
+  MeasurementOutOfRange: "A measurement is outside the range the model accepts.",
+  InvalidArgument: "The model did not accept these measurements.",
+  OptimizationFailed: "The model could not find a body for these measurements.",
+  NoIntersection: "A measurement could not be taken on the body.",
 };
-const kDefaultErrorText = "Something went wrong while loading the body.";
+const kDefaultErrorText = "Something went wrong while computing the body.";
+// Round-trip times kept per stage for the medians in the status line and the test hook.
+const kTimingWindow = 50;
 
-class AppError extends Error {
-  constructor(code, message, options) {
-    super(message, options);
-    this.name = "AppError";
-    this.code = code;
-  }
-}
-
+const $ = (id) => document.getElementById(id);
 const ui = {
-  viewport: document.getElementById("viewport"),
-  status: document.getElementById("status-text"),
-  error: document.getElementById("error"),
-  errorMessage: document.getElementById("error-message"),
-  errorDetail: document.getElementById("error-detail"),
-  retry: document.getElementById("retry"),
+  viewport: $("viewport"),
+  status: $("status-text"),
+  error: $("error"),
+  errorMessage: $("error-message"),
+  errorDetail: $("error-detail"),
+  retry: $("retry"),
+  notice: $("notice"),
+  noticeText: $("notice-text"),
+  noticeRetry: $("notice-retry"),
+  noticeClose: $("notice-close"),
+  editor: $("editor"),
+  presets: $("preset-buttons"),
+  reset: $("reset"),
+  fitSummary: $("fit-summary"),
+  warnings: $("warnings"),
+  tapes: $("show-tapes"),
+  copyLink: $("copy-link"),
+  copyFeedback: $("copy-feedback"),
+  importFile: $("import-file"),
+  dropOverlay: $("drop-overlay"),
+  focusCaption: $("focus-caption"),
+  focusTitle: $("focus-title"),
+  focusDescription: $("focus-description"),
 };
+
+const state = {
+  sex: "female",
+  units: "metric",
+  tapes: true,
+  values: {}, // model units (mm, kg), for every measurement the user has set
+  included: new Set(), // the ones sent to the estimator
+  focused: null,
+};
+
+const engine = new Engine();
+let viewer = null;
+let model = null; // the WorkerModel of state.sex
+let lastResult = null;
+let lastShownSequence = 0;
+let dragFrame = 0;
+let retryAction = null;
 
 const hook = {
   state: "loading",
-  ready: null, // Promise<boolean>: true once the body is shown, false on error
-  vertexCount: 0,
+  ready: null, // Promise<boolean>: true once the first body is shown, false on error
+  error: null, // { code, message } of the last failure shown
+  sex: null,
+  modelVertexCount: 0, // what the loaded model reports
+  measurementNames: [],
+  vertexCount: 0, // of the body on screen
   triangleCount: 0,
-  loadMs: null, // time createBodyfit() took, ms
-  version: null,
-  error: null, // { code, message }
+  firstBodyMs: null, // from navigation start to the first body on screen
+  marks: {}, // first-load milestones, ms from navigation start
+  timings: { linear: [], pca: [], full: [] }, // round trips in the page, ms
+  wasmTimings: { linear: [], pca: [], full: [] }, // the same estimates inside wasm, ms
+  estimates: 0, // bodies shown
+  result: null, // the last body's { stages, requested, achieved, predicted, warnings }
+  get pending() {
+    return engine.pending;
+  },
+  get restarts() {
+    return engine.restarts;
+  },
+  measurementInfo: () => model?.measurements.map((m) => ({ ...m })) ?? [],
+  units: () => state.units,
+  included: () => [...state.included],
+  // Crashes the worker's module with the current body's estimate right behind it (same task, so
+  // it reaches the dying module): the path a real trap during an estimate takes.
+  crashWorkerForTesting: () => engine.crashForTesting() && (run("full"), true),
 };
 window.__bodyfit = hook;
 
-let viewer = null;
-let modulePromise = null;
+const editor = new MeasurementEditor(ui.editor, {
+  onValue(name, value, phase) {
+    state.values[name] = quantise(value, name);
+    state.included.add(name);
+    if (phase === "drag") scheduleLinear();
+    else commit();
+  },
+  onInclude(name, included) {
+    if (included) {
+      // It starts where the model predicted it, so including it does not move the body.
+      let value = lastResult?.predicted?.[name]?.mean ?? state.values[name];
+      if (!Number.isFinite(value)) value = measurementOf(name).populationMean;
+      state.values[name] = quantise(value, name);
+      state.included.add(name);
+    } else {
+      state.included.delete(name);
+    }
+    commit();
+  },
+  onFocus(name) {
+    state.focused = name;
+    showTapes();
+    const m = name && measurementOf(name);
+    ui.focusCaption.hidden = !m;
+    if (m) {
+      ui.focusTitle.textContent = labelOf(name);
+      ui.focusDescription.textContent = m.description;
+    }
+  },
+});
 
-// Memoised while it succeeds; a failed load is forgotten so that Retry loads again.
-function loadModule() {
-  if (modulePromise === null) {
-    const start = performance.now();
-    modulePromise = createBodyfit().then(
-      (bodyfit) => ({ bodyfit, loadMs: performance.now() - start }),
-      (err) => {
-        modulePromise = null;
-        throw err instanceof BodyfitError
-          ? err
-          : new AppError("ModuleLoad", String(err), { cause: err });
-      },
-    );
-  }
-  return modulePromise;
+function measurementOf(name) {
+  return model.measurements.find((m) => m.name === name);
 }
 
-async function fetchAsset(url) {
-  let response;
+// ---- estimates -----------------------------------------------------------------------------
+
+function requestedMeasurements() {
+  const out = {};
+  for (const name of model.measurementNames) {
+    if (state.included.has(name) && Number.isFinite(state.values[name]))
+      out[name] = state.values[name];
+  }
+  return out;
+}
+
+/** A linear estimate at the next frame; several slider events within a frame make one request. */
+function scheduleLinear() {
+  if (dragFrame) return;
+  dragFrame = requestAnimationFrame(() => {
+    dragFrame = 0;
+    run("linear");
+  });
+}
+
+/** A committed edit: the full estimate, the editor redrawn, the URL updated. */
+function commit() {
+  if (dragFrame) cancelAnimationFrame(dragFrame);
+  dragFrame = 0;
+  renderEditor();
+  updateUrl();
+  return run("full");
+}
+
+async function run(stages) {
+  const current = model;
+  const measurements = requestedMeasurements();
+  if (Object.keys(measurements).length === 0) {
+    showResult(meanBodyResult(current));
+    return;
+  }
+  updateStatus(stages);
+  let answer;
   try {
-    response = await fetch(url);
+    answer = await engine.estimate(current, measurements, stages);
   } catch (err) {
-    throw new AppError("AssetFetch", `${url}: ${err.message}`, { cause: err });
+    if (current === model) showNotice(err, () => run("full"));
+    updateStatus();
+    return;
   }
-  if (!response.ok) throw new AppError("AssetFetch", `${url}: HTTP ${response.status}`);
-  return new Uint8Array(await response.arrayBuffer());
+  // Superseded, or a newer body (or another model) is already on screen.
+  if (answer === null || current !== model || answer.sequence < lastShownSequence) {
+    updateStatus();
+    return;
+  }
+  lastShownSequence = answer.sequence;
+  for (const [timings, ms] of [
+    [hook.timings, answer.roundTripMs],
+    [hook.wasmTimings, answer.result.timings?.total],
+  ]) {
+    timings[stages].push(ms);
+    if (timings[stages].length > kTimingWindow) timings[stages].shift();
+  }
+  if (hook.error?.code === "WorkerCrashed" && stages === "full") hideNotice();
+  mark("result");
+  showResult(answer.result);
+  updateStatus();
 }
 
-function createViewer() {
-  try {
-    return new Viewer(ui.viewport);
-  } catch (err) {
-    throw new AppError("WebGL", err.message, { cause: err });
+/** With nothing included the model's mean body stands in, every measurement predicted. */
+function meanBodyResult(current) {
+  const predicted = {};
+  for (const m of current.measurements) {
+    predicted[m.name] = { mean: m.populationMean, sd: m.populationSd };
   }
+  return {
+    ...current.meanBody,
+    stages: "mean",
+    requested: {},
+    achieved: {},
+    predicted,
+    explain: {},
+    warnings: [],
+  };
 }
 
-function setState(state) {
-  hook.state = state;
-  document.body.dataset.state = state;
-  ui.error.hidden = state !== "error";
-  ui.retry.disabled = state === "loading";
+function showResult(result) {
+  lastResult = result;
+  viewer.setBody(result);
+  showTapes();
+  editor.setResult(result);
+  renderFitSummary(result);
+  hook.estimates++;
+  hook.vertexCount = result.positions.length / 3;
+  hook.triangleCount = result.indices.length / 3;
+  hook.result = {
+    stages: result.stages,
+    requested: result.requested,
+    achieved: result.achieved,
+    predicted: result.predicted,
+    warnings: result.warnings,
+  };
+}
+
+function showTapes() {
+  if (!lastResult || !viewer) return;
+  viewer.tapes.visible = state.tapes;
+  viewer.setTapes(lastResult.explain, state.included, state.focused);
+}
+
+function renderFitSummary(result) {
+  const counts = { within: 0, near: 0, outside: 0 };
+  for (const [name, requested] of Object.entries(result.requested)) {
+    const achieved = result.achieved[name];
+    const m = measurementOf(name);
+    if (m && Number.isFinite(achieved)) counts[fitClass(requested, achieved, m.allowance)]++;
+  }
+  const used = Object.keys(result.requested).length;
+  const predicted = Object.keys(result.predicted).length;
+  ui.fitSummary.textContent =
+    used === 0
+      ? "No measurement is used: this is the population's mean body."
+      : `${used} used: ${counts.within} within, ${counts.near} near, ${counts.outside} outside ` +
+        `the allowance. ${predicted} predicted from them.`;
+  ui.fitSummary.dataset.fit = counts.outside ? "outside" : counts.near ? "near" : "within";
+  ui.warnings.replaceChildren(
+    ...result.warnings.map((w) => Object.assign(document.createElement("li"), { textContent: w })),
+  );
+}
+
+// ---- status, notices, errors -----------------------------------------------------------------
+
+function median(values) {
+  if (values.length === 0) return null;
+  const sorted = [...values].sort((a, b) => a - b);
+  return sorted[Math.floor(sorted.length / 2)];
+}
+
+function formatMs(ms) {
+  return ms < 10 ? `${ms.toFixed(1)} ms` : `${Math.round(ms)} ms`;
+}
+
+function updateStatus(running) {
+  if (hook.state === "error") return;
+  const parts = [];
+  if (running === "linear") parts.push("Live");
+  else if (running) parts.push("Refining…");
+  else if (engine.pending > 0) parts.push("Working…");
+  else parts.push(model ? `Ready · ${state.sex} model` : "Loading…");
+  for (const stage of ["linear", "full"]) {
+    const ms = median(hook.timings[stage]);
+    if (ms !== null) parts.push(`${stage} ${formatMs(ms)}`);
+  }
+  if (hook.firstBodyMs !== null) parts.push(`first body ${formatMs(hook.firstBodyMs)}`);
+  if (lastResult)
+    parts.push(`${(lastResult.positions.length / 3).toLocaleString("en-US")} vertices`);
+  ui.status.textContent = parts.join(" · ");
+  document.body.dataset.busy = String(engine.pending > 0);
+}
+
+function errorCode(err) {
+  if (err instanceof WorkerCrashedError) return "WorkerCrashed";
+  if (err instanceof BodyfitError) return err.code;
+  return err?.code ?? "Unknown";
+}
+
+/** A non-fatal problem: the body stays, a message (and maybe Retry) shows over the viewer. */
+function showNotice(errOrText, retry = null) {
+  const isText = typeof errOrText === "string";
+  if (!isText) {
+    const code = errorCode(errOrText);
+    hook.error = { code, message: errOrText?.message ?? String(errOrText) };
+    console.warn("bodyfit:", errOrText);
+  }
+  ui.noticeText.textContent = isText
+    ? errOrText
+    : (kErrorText[hook.error.code] ?? kDefaultErrorText);
+  retryAction = retry;
+  ui.noticeRetry.hidden = retry === null;
+  ui.notice.hidden = false;
+}
+
+function hideNotice() {
+  ui.notice.hidden = true;
+  retryAction = null;
+}
+
+function setState(value) {
+  hook.state = value;
+  document.body.dataset.state = value;
+  ui.error.hidden = value !== "error";
+  ui.retry.disabled = value === "loading";
 }
 
 function showError(err) {
-  const code = err?.code ?? "Unknown";
+  const code = errorCode(err);
   const message = err?.message ?? String(err);
   console.error("bodyfit:", err);
   hook.error = { code, message };
-  ui.errorMessage.textContent = kErrorText[code] ?? kDefaultErrorText;
+  ui.errorMessage.textContent =
+    code === "WorkerCrashed" || !kErrorText[code]
+      ? "The body engine failed to start."
+      : kErrorText[code];
   ui.errorDetail.textContent = `${code}: ${message}`;
   ui.status.textContent = "Failed to load";
   setState("error");
   ui.retry.focus();
 }
 
+// ---- state changes -----------------------------------------------------------------------------
+
+function renderEditor() {
+  editor.render({ values: state.values, included: state.included, units: state.units });
+  for (const input of document.querySelectorAll('input[name="sex"]')) {
+    input.checked = input.value === state.sex;
+  }
+  for (const input of document.querySelectorAll('input[name="units"]')) {
+    input.checked = input.value === state.units;
+  }
+  ui.tapes.checked = state.tapes;
+}
+
+function updateUrl() {
+  if (!model) return;
+  history.replaceState(null, "", encodeState(state, model.measurementNames));
+}
+
+function applyPreset(id) {
+  state.values = {};
+  for (const [name, value] of Object.entries(presetValues(id, model.measurements))) {
+    state.values[name] = quantise(value, name);
+  }
+  state.included = new Set(Object.keys(state.values));
+  editor.clearErrors();
+}
+
+/**
+ * Takes measurements from a link or a file: known names within their range replace the current
+ * set; the rest is reported, never sent. Returns false when nothing was usable.
+ */
+function applyMeasurements(values, source) {
+  const accepted = {};
+  const problems = [];
+  for (const [name, value] of Object.entries(values)) {
+    const m = model.measurements.find((x) => x.name === name);
+    if (!m) {
+      problems.push(`unknown measurement "${name}"`);
+      continue;
+    }
+    const { min, max } = rangeOf(m);
+    const unit = unitOf(m, state.units);
+    if (!(value >= min && value <= max)) {
+      problems.push(
+        `${labelOf(name)} ${formatValue(value, unit)} is outside ` +
+          `${formatNumber(min, unit)}–${formatValue(max, unit)}`,
+      );
+      continue;
+    }
+    accepted[name] = quantise(value, name);
+  }
+  if (Object.keys(accepted).length === 0) {
+    showNotice(
+      `Nothing usable in the ${source}${problems.length ? `: ${problems.join("; ")}` : ""}.`,
+    );
+    return false;
+  }
+  state.values = { ...state.values, ...accepted };
+  state.included = new Set(Object.keys(accepted));
+  editor.clearErrors();
+  if (problems.length) showNotice(`Ignored from the ${source}: ${problems.join("; ")}.`);
+  return true;
+}
+
+/** Switches the body model; kept values outside the new model's range are clamped into it. */
+async function switchSex(sex) {
+  if (sex === state.sex && model) return;
+  state.sex = sex;
+  ui.status.textContent = `Loading the ${sex} model…`;
+  let next;
+  try {
+    next = await engine.model(sex);
+  } catch (err) {
+    showNotice(err, () => switchSex(sex));
+    return;
+  }
+  if (state.sex !== sex) return; // switched again meanwhile
+  useModel(next);
+  const clamped = [];
+  for (const name of state.included) {
+    const { min, max } = rangeOf(measurementOf(name));
+    const v = state.values[name];
+    if (v < min || v > max) {
+      state.values[name] = quantise(Math.min(max, Math.max(min, v)), name);
+      clamped.push(labelOf(name));
+    }
+  }
+  if (clamped.length) showNotice(`Adjusted to the ${sex} model's range: ${clamped.join(", ")}.`);
+  await commit();
+}
+
+function useModel(next) {
+  model = next;
+  hook.sex = state.sex;
+  hook.modelVertexCount = model.vertexCount;
+  hook.measurementNames = [...model.measurementNames];
+  lastShownSequence = engine.sequence; // answers for the previous model are stale
+  editor.setModel(model.measurements);
+}
+
+// ---- start -----------------------------------------------------------------------------------
+
+function createViewer() {
+  try {
+    return new Viewer(ui.viewport);
+  } catch (err) {
+    throw Object.assign(new Error(err.message, { cause: err }), { code: "WebGL" });
+  }
+}
+
+// Milestones of the first load, ms from navigation start (the status line shows the last one).
+function mark(name) {
+  hook.marks[name] ??= Math.round(performance.now());
+}
+
 async function load() {
+  mark("script");
   setState("loading");
   hook.error = null;
   ui.status.textContent = "Loading…";
   viewer ??= createViewer();
-  const [{ bodyfit, loadMs }, bytes] = await Promise.all([loadModule(), fetchAsset(bodyUrl)]);
-  const mesh = bodyfit.decodeMesh(bytes);
-  viewer.setMesh(mesh.positions, mesh.indices);
-
-  Object.assign(hook, {
-    vertexCount: mesh.vertexCount,
-    triangleCount: mesh.triangleCount,
-    loadMs,
-    version: bodyfit.version,
-  });
-  const count = (n) => n.toLocaleString("en-US");
-  ui.status.textContent =
-    `${count(mesh.vertexCount)} vertices · ${count(mesh.triangleCount)} triangles · ` +
-    `wasm loaded in ${Math.round(loadMs)} ms · bodyfit ${bodyfit.version}`;
+  const link = decodeState(location.hash);
+  if (link?.sex) state.sex = link.sex;
+  if (link?.units) state.units = link.units;
+  if (link?.tapes !== undefined) state.tapes = link.tapes;
+  engine.start().then(
+    () => mark("worker"),
+    () => {},
+  );
+  useModel(await engine.model(state.sex));
+  mark("model");
+  if (!(link?.measurements && applyMeasurements(link.measurements, "link"))) {
+    applyPreset(kDefaultPreset);
+  }
+  if (link?.problems?.length) showNotice(`Ignored from the link: ${link.problems.join(", ")}.`);
+  renderEditor();
+  updateUrl();
+  // The linear estimate is on screen within milliseconds; the full one settles it right after.
+  await run("linear");
+  if (!lastResult) throw new Error("the first estimate failed");
+  mark("shown");
+  await nextFrame();
+  hook.firstBodyMs ??= performance.now();
   setState("ready");
+  await run("full");
+}
+
+function nextFrame() {
+  return new Promise((resolve) => requestAnimationFrame(() => resolve()));
 }
 
 function start() {
@@ -132,5 +508,153 @@ function start() {
   );
 }
 
-ui.retry.addEventListener("click", start);
+// ---- controls --------------------------------------------------------------------------------
+
+function createPresetButtons() {
+  for (const preset of kPresets) {
+    const button = document.createElement("button");
+    button.type = "button";
+    button.textContent = preset.title;
+    button.title = preset.description;
+    button.dataset.preset = preset.id;
+    button.addEventListener("click", () => {
+      applyPreset(preset.id);
+      commit();
+    });
+    ui.presets.append(button);
+  }
+}
+
+async function exportAs(kind) {
+  if (!lastResult || !viewer?.hasBody) return;
+  const base = `bodyfit-${state.sex}`;
+  try {
+    if (kind === "glb") download(await exportGlb(viewer.mesh), `${base}.glb`);
+    if (kind === "obj") download(exportObj(viewer.mesh), `${base}.obj`);
+    if (kind === "stl") download(exportStl(viewer.mesh), `${base}.stl`);
+    if (kind === "json") {
+      const { requested, achieved, predicted } = lastResult;
+      download(
+        measurementsJson({ sex: state.sex, requested, achieved, predicted }),
+        `${base}.json`,
+      );
+    }
+  } catch (err) {
+    showNotice(`The ${kind.toUpperCase()} export failed: ${err.message}`);
+  }
+}
+
+async function importFile(file) {
+  let parsed;
+  try {
+    parsed = parseMeasurementsJson(await file.text());
+  } catch (err) {
+    showNotice(`Could not import ${file.name}: ${err.message}.`);
+    return;
+  }
+  if (parsed.sex && parsed.sex !== state.sex) await switchSex(parsed.sex);
+  if (applyMeasurements(parsed.measurements, `file ${file.name}`)) await commit();
+}
+
+async function copyLink() {
+  updateUrl();
+  let copied = false;
+  try {
+    await navigator.clipboard.writeText(location.href);
+    copied = true;
+  } catch {
+    // No clipboard permission (an insecure origin, a headless browser): the older path.
+    const area = Object.assign(document.createElement("textarea"), { value: location.href });
+    document.body.append(area);
+    area.select();
+    copied = document.execCommand("copy");
+    area.remove();
+  }
+  ui.copyFeedback.textContent = copied ? "Link copied" : "Copy the address bar to share";
+  setTimeout(() => (ui.copyFeedback.textContent = ""), 3000);
+}
+
+function wireControls() {
+  createPresetButtons();
+  ui.reset.addEventListener("click", () => {
+    applyPreset(kDefaultPreset);
+    hideNotice();
+    commit();
+  });
+  for (const input of document.querySelectorAll('input[name="sex"]')) {
+    input.addEventListener("change", () => input.checked && switchSex(input.value));
+  }
+  for (const input of document.querySelectorAll('input[name="units"]')) {
+    input.addEventListener("change", () => {
+      if (!input.checked) return;
+      state.units = input.value;
+      renderEditor();
+      updateUrl();
+    });
+  }
+  ui.tapes.addEventListener("change", () => {
+    state.tapes = ui.tapes.checked;
+    showTapes();
+    updateUrl();
+  });
+  for (const button of document.querySelectorAll("[data-view]")) {
+    button.addEventListener("click", () => viewer?.setView(button.dataset.view));
+  }
+  for (const button of document.querySelectorAll("[data-export]")) {
+    button.addEventListener("click", () => exportAs(button.dataset.export));
+  }
+  ui.retry.addEventListener("click", start);
+  ui.noticeRetry.addEventListener("click", () => {
+    const action = retryAction;
+    hideNotice();
+    action?.();
+  });
+  ui.noticeClose.addEventListener("click", hideNotice);
+  ui.copyLink.addEventListener("click", copyLink);
+  ui.importFile.addEventListener("change", () => {
+    const [file] = ui.importFile.files;
+    if (file) importFile(file);
+    ui.importFile.value = "";
+  });
+  ui.editor.addEventListener("submit", (e) => e.preventDefault());
+  wireDragAndDrop();
+  // A link pasted into the address bar of an open page changes only the fragment.
+  window.addEventListener("hashchange", async () => {
+    const link = decodeState(location.hash);
+    if (!link || !model) return;
+    if (link.units) state.units = link.units;
+    if (link.tapes !== undefined) state.tapes = link.tapes;
+    if (link.sex && link.sex !== state.sex) await switchSex(link.sex);
+    if (link.measurements) applyMeasurements(link.measurements, "link");
+    commit();
+  });
+  engine.onRestart = () => updateStatus();
+}
+
+function wireDragAndDrop() {
+  const hasFiles = (e) => [...(e.dataTransfer?.types ?? [])].includes("Files");
+  let depth = 0;
+  window.addEventListener("dragenter", (e) => {
+    if (!hasFiles(e)) return;
+    depth++;
+    ui.dropOverlay.hidden = false;
+  });
+  window.addEventListener("dragleave", () => {
+    depth = Math.max(0, depth - 1);
+    if (depth === 0) ui.dropOverlay.hidden = true;
+  });
+  window.addEventListener("dragover", (e) => {
+    if (hasFiles(e)) e.preventDefault(); // allows the drop
+  });
+  window.addEventListener("drop", (e) => {
+    if (!hasFiles(e)) return;
+    e.preventDefault();
+    depth = 0;
+    ui.dropOverlay.hidden = true;
+    const [file] = e.dataTransfer.files;
+    if (file) importFile(file);
+  });
+}
+
+wireControls();
 start();

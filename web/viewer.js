@@ -1,17 +1,25 @@
-// The three.js scene: one lit body mesh on a floor grid, orbit controls, frame-to-fit.
-// Follows the three.js examples' idiom (init / onWindowResize / animate). Units are millimetres,
+// The three.js scene: one lit body on a floor grid with a soft shadow, orbit controls with
+// damping, front / side / back views, frame-to-fit, tape-line overlays. Follows the three.js
+// examples' idiom (init / onWindowResize / animate) and renders on demand. Units are millimetres,
 // +Y up, the body stands on y = 0 facing +Z.
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import { TapeLines } from "./tape_lines.js";
 
 export const kBackgroundColor = 0xe9ecef;
 export const kBodyColor = 0xd9a98c;
 const kGridSize = 4000; // mm
 const kGridDivisions = 40; // 100 mm squares
 const kFov = 35; // degrees, vertical
-const kFitMargin = 1.15;
-// Camera direction (from target): in front, a little to the right and above.
-const kViewDirection = new THREE.Vector3(0.35, 0.2, 1).normalize();
+const kFitMargin = 1.12;
+// Camera directions (from the target) of the named views; "default" is in front, a little to the
+// right and above, so the first view shows depth.
+const kViews = {
+  default: new THREE.Vector3(0.35, 0.2, 1).normalize(),
+  front: new THREE.Vector3(0, 0.08, 1).normalize(),
+  side: new THREE.Vector3(1, 0.08, 0).normalize(),
+  back: new THREE.Vector3(0, 0.08, -1).normalize(),
+};
 
 export class Viewer {
   constructor(container) {
@@ -23,9 +31,12 @@ export class Viewer {
   init() {
     const { width, height } = this.size();
 
-    this.renderer = new THREE.WebGLRenderer({ antialias: true });
+    // preserveDrawingBuffer: screenshots and pixel checks read the canvas between frames.
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.renderer.setSize(width, height);
+    this.renderer.shadowMap.enabled = true;
+    this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
     this.container.appendChild(this.renderer.domElement);
 
     this.scene = new THREE.Scene();
@@ -38,9 +49,22 @@ export class Viewer {
     hemi.position.set(0, 4000, 0);
     this.scene.add(hemi);
 
-    const key = new THREE.DirectionalLight(0xffffff, 2.8);
-    key.position.set(-1800, 3200, 2200);
-    this.scene.add(key);
+    // The key light casts the floor shadow; its frustum covers a 2.4 m body and its footprint.
+    this.key = new THREE.DirectionalLight(0xffffff, 2.8);
+    this.key.position.set(-1200, 3200, 1600);
+    this.key.castShadow = true;
+    this.key.shadow.mapSize.set(1024, 1024);
+    this.key.shadow.radius = 6;
+    this.key.shadow.bias = -0.0005;
+    Object.assign(this.key.shadow.camera, {
+      left: -1200,
+      right: 1200,
+      top: 1200,
+      bottom: -1200,
+      near: 100,
+      far: 8000,
+    });
+    this.scene.add(this.key);
 
     const rim = new THREE.DirectionalLight(0xffffff, 1.0);
     rim.position.set(2200, 1800, -2500);
@@ -49,11 +73,32 @@ export class Viewer {
     const grid = new THREE.GridHelper(kGridSize, kGridDivisions, 0x8a939c, 0xc3c9cf);
     this.scene.add(grid);
 
+    this.floor = new THREE.Mesh(
+      new THREE.PlaneGeometry(kGridSize, kGridSize).rotateX(-Math.PI / 2),
+      new THREE.ShadowMaterial({ opacity: 0.22 }),
+    );
+    this.floor.position.y = 0.5; // just above the grid lines, so the shadow darkens them too
+    this.floor.receiveShadow = true;
+    this.scene.add(this.floor);
+
     this.material = new THREE.MeshStandardMaterial({
       color: kBodyColor,
       roughness: 0.65,
       metalness: 0,
     });
+
+    this.tapes = new TapeLines();
+    this.scene.add(this.tapes.group);
+
+    // Until the first body arrives, a degenerate stand-in with the body's attributes (and a tape)
+    // is in the scene, so the first frames compile every shader while the model still loads;
+    // SwiftShader takes hundreds of ms for them, which would otherwise delay the first body.
+    this.hasBody = false;
+    this.mesh = new THREE.Mesh(placeholderGeometry(), this.material);
+    this.mesh.name = "body";
+    this.mesh.castShadow = true;
+    this.scene.add(this.mesh);
+    this.tapes.showPlaceholder();
 
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = true;
@@ -66,9 +111,12 @@ export class Viewer {
     this.animate = this.animate.bind(this);
     // Render on demand: controls emit 'change' while the user drags and while damping settles.
     this.controls.addEventListener("change", this.render);
+    // The container, not just the window, can change size (the side panel, a narrow layout).
+    this.resizeObserver = new ResizeObserver(this.onWindowResize);
+    this.resizeObserver.observe(this.container);
     window.addEventListener("resize", this.onWindowResize);
     this.renderer.setAnimationLoop(this.animate);
-    this.render(); // the empty floor shows while the body loads
+    this.onWindowResize();
   }
 
   size() {
@@ -79,31 +127,47 @@ export class Viewer {
   }
 
   /**
-   * Shows a mesh (positions: Float32Array xyz in mm; indices: Uint32Array, 3 per triangle).
-   * The previous geometry is disposed. The camera is framed on the first mesh, or when `frame`.
+   * Shows a body (positions, normals: Float32Array xyz in mm; indices: Uint32Array). With the same
+   * topology as the body on screen, the arrays are copied into the existing buffers (no new GPU
+   * objects, no flicker); otherwise a new geometry replaces the old one, which is disposed. The
+   * camera is framed on the first body, or when `frame`.
    */
-  setMesh(positions, indices, { frame = this.mesh === null } = {}) {
-    const geometry = new THREE.BufferGeometry();
-    geometry.setAttribute("position", new THREE.BufferAttribute(positions, 3));
-    geometry.setIndex(new THREE.BufferAttribute(indices, 1));
-    geometry.computeVertexNormals();
-    geometry.computeBoundingBox();
-    geometry.computeBoundingSphere();
-
-    if (this.mesh === null) {
-      this.mesh = new THREE.Mesh(geometry, this.material);
-      this.mesh.name = "body";
-      this.scene.add(this.mesh);
+  setBody({ positions, normals, indices }, { frame = !this.hasBody } = {}) {
+    this.hasBody = true;
+    const current = this.mesh.geometry;
+    const sameTopology =
+      current &&
+      current.attributes.position.array.length === positions.length &&
+      current.index.array.length === indices.length &&
+      sameIndices(current.index.array, indices);
+    if (sameTopology) {
+      copyInto(current.attributes.position, positions);
+      copyInto(current.attributes.normal, normals);
+      current.computeBoundingBox();
+      current.computeBoundingSphere();
     } else {
+      const geometry = new THREE.BufferGeometry();
+      geometry.setAttribute("position", new THREE.BufferAttribute(positions.slice(), 3));
+      geometry.setAttribute("normal", new THREE.BufferAttribute(normals.slice(), 3));
+      geometry.setIndex(new THREE.BufferAttribute(indices.slice(), 1));
+      geometry.computeBoundingBox();
+      geometry.computeBoundingSphere();
       this.mesh.geometry.dispose();
       this.mesh.geometry = geometry;
     }
-    if (frame) this.frameToFit(geometry.boundingBox);
+    if (frame) this.frameToFit(kViews.default);
     this.render();
   }
 
-  /** Places the camera along kViewDirection so that `box` fills the view with a small margin. */
-  frameToFit(box) {
+  /** Points the camera along a named view ('front', 'side', 'back', 'default'), framed to fit. */
+  setView(name) {
+    this.frameToFit(kViews[name] ?? kViews.default);
+  }
+
+  /** Places the camera along `direction` so that the body fills the view with a small margin. */
+  frameToFit(direction) {
+    if (!this.hasBody) return;
+    const box = this.mesh.geometry.boundingBox;
     const center = box.getCenter(new THREE.Vector3());
     const size = box.getSize(new THREE.Vector3());
     const halfV = THREE.MathUtils.degToRad(this.camera.fov / 2);
@@ -113,7 +177,7 @@ export class Viewer {
     const fitWidth = Math.max(size.x, size.z) / 2 / Math.tan(halfH);
     const distance = kFitMargin * Math.max(fitHeight, fitWidth) + Math.max(size.x, size.z) / 2;
 
-    this.camera.position.copy(center).addScaledVector(kViewDirection, distance);
+    this.camera.position.copy(center).addScaledVector(direction, distance);
     this.camera.near = distance / 100;
     this.camera.far = distance * 100;
     this.camera.updateProjectionMatrix();
@@ -122,13 +186,26 @@ export class Viewer {
     this.controls.minDistance = distance / 20;
     this.controls.maxDistance = distance * 5;
     this.controls.update();
+    this.render();
+  }
+
+  /** Tape lines from an estimate's explain geometry; see TapeLines.update. */
+  setTapes(explain, visibleNames, highlighted) {
+    this.tapes.update(explain, visibleNames, highlighted, this.mesh.geometry.boundingBox);
+    this.render();
   }
 
   onWindowResize() {
     const { width, height } = this.size();
+    const canvas = this.renderer.domElement;
+    if (canvas.width === Math.round(width * this.renderer.getPixelRatio()) && this.sized) {
+      if (canvas.height === Math.round(height * this.renderer.getPixelRatio())) return;
+    }
+    this.sized = true;
     this.camera.aspect = width / height;
     this.camera.updateProjectionMatrix();
     this.renderer.setSize(width, height);
+    this.tapes.setResolution(width, height);
     this.render();
   }
 
@@ -142,11 +219,37 @@ export class Viewer {
 
   dispose() {
     window.removeEventListener("resize", this.onWindowResize);
+    this.resizeObserver.disconnect();
     this.renderer.setAnimationLoop(null);
     this.controls.dispose();
-    this.mesh?.geometry.dispose();
+    this.mesh.geometry.dispose();
     this.material.dispose();
+    this.floor.geometry.dispose();
+    this.floor.material.dispose();
+    this.tapes.dispose();
     this.renderer.dispose();
     this.renderer.domElement.remove();
   }
+}
+
+function placeholderGeometry() {
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute("position", new THREE.BufferAttribute(new Float32Array(9), 3));
+  geometry.setAttribute(
+    "normal",
+    new THREE.BufferAttribute(new Float32Array([0, 1, 0, 0, 1, 0, 0, 1, 0]), 3),
+  );
+  geometry.setIndex([0, 1, 2]);
+  return geometry;
+}
+
+function copyInto(attribute, array) {
+  attribute.array.set(array);
+  attribute.needsUpdate = true;
+}
+
+function sameIndices(a, b) {
+  // 80,000 integers: a full comparison costs well under a millisecond.
+  for (let i = 0; i < a.length; i++) if (a[i] !== b[i]) return false;
+  return true;
 }

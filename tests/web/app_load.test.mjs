@@ -1,0 +1,204 @@
+// Loading the built app (dist/): the first body from the shipped model, lit and framed in the
+// viewer, the network (own origin only, from the root and from a sub-path), a clean console, a
+// failed model download with Retry, and the window resize. Screenshots go to test-results/.
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import fs from "node:fs";
+import os from "node:os";
+import path from "node:path";
+import {
+  startBrowser,
+  openPage,
+  waitForReady,
+  waitForFullBody,
+  hookOf,
+  assertCleanLog,
+  analysePng,
+  shootPage,
+  shootViewport,
+  kDistDir,
+} from "./helpers.mjs";
+import { startServer } from "../../tools/serve.mjs";
+
+const kSubPath = "nested/app/";
+
+let browser;
+let subPathServer;
+let subPathRoot;
+
+before(async () => {
+  browser = await startBrowser();
+  // The same build, copied one level deeper, must work unchanged from a sub-path.
+  subPathRoot = fs.mkdtempSync(path.join(os.tmpdir(), "bodyfit-subpath-"));
+  fs.cpSync(kDistDir, path.join(subPathRoot, kSubPath), { recursive: true });
+  subPathServer = await startServer({ dir: subPathRoot, port: 0 });
+});
+
+after(async () => {
+  await browser?.close();
+  await subPathServer?.close();
+  if (subPathRoot) fs.rmSync(subPathRoot, { recursive: true, force: true });
+});
+
+async function assertShowsBody(page, log) {
+  const hook = await waitForFullBody(page);
+  assert.equal(hook.state, "ready", `page state (error: ${JSON.stringify(hook.error)})`);
+  assert.equal(await page.getAttribute("body", "data-state"), "ready");
+  const modelVertices = await page.evaluate(() => window.__bodyfit.modelVertexCount);
+  assert.ok(modelVertices > 0, "the model reports its vertex count");
+  assert.equal(hook.vertexCount, modelVertices, "the body has the model's vertex count");
+  assert.ok(hook.triangleCount > 0, "triangleCount");
+  assert.ok(Number.isFinite(hook.firstBodyMs) && hook.firstBodyMs > 0, `firstBodyMs`);
+  const status = await page.textContent("#status");
+  assert.match(status, /Ready/);
+  assert.match(status, /first body \d+(\.\d)? ms/);
+  assert.match(status, /full \d+(\.\d)? ms/);
+  assert.ok(await page.isHidden("#error"), "error panel hidden");
+  assert.ok(await page.isHidden("#loading"), "loading panel hidden");
+  assertCleanLog(log);
+  return hook;
+}
+
+test("load and first body: lit, shaded, whole in frame on the floor grid, every measurement listed", async (t) => {
+  const { page, log } = await openPage(browser.context, browser.server.url);
+  try {
+    const hook = await assertShowsBody(page, log);
+    const { linear, full } = hook.timings;
+    t.diagnostic(
+      `first body ${hook.firstBodyMs.toFixed(0)} ms after navigation start; ` +
+        `linear ${linear.map((x) => x.toFixed(1)).join(", ")} ms; full ${full.map((x) => x.toFixed(1)).join(", ")} ms`,
+    );
+    await shootPage(page, "app-first-body");
+    const px = await analysePng(
+      browser.context,
+      await shootViewport(page, "app-first-body-viewport"),
+    );
+    t.diagnostic(`body pixels: ${(100 * px.share).toFixed(1)} %, box ${JSON.stringify(px.box)}`);
+    assert.ok(px.share > 0.03 && px.share < 0.6, `body covers ${(100 * px.share).toFixed(1)} %`);
+    // Whole in frame: the body's pixels stay clear of every edge.
+    const margin = 4;
+    assert.ok(px.box.minX > margin && px.box.minY > margin, `body box ${JSON.stringify(px.box)}`);
+    assert.ok(px.box.maxX < px.width - margin && px.box.maxY < px.height - margin);
+    // Framed: it spans a good part of the height, roughly centred horizontally.
+    assert.ok(px.box.maxY - px.box.minY > 0.6 * px.height, "body fills the height");
+    const centreX = (px.box.minX + px.box.maxX) / 2;
+    assert.ok(Math.abs(centreX - px.width / 2) < 0.15 * px.width, `body centre x ${centreX}`);
+    // Lit and shaded, not a flat silhouette.
+    assert.ok(px.lumaStd > 8, `body luma std ${px.lumaStd.toFixed(1)}`);
+
+    // Every measurement of the model has a row with a labelled slider and numeric field.
+    const names = await page.evaluate(() => window.__bodyfit.measurementNames);
+    assert.ok(names.length >= 20, `${names.length} measurements`);
+    assert.equal(await page.locator(".row").count(), names.length);
+    for (const group of ["Lengths and heights", "Girths", "Body mass"]) {
+      assert.ok(await page.getByRole("heading", { name: group }).isVisible(), group);
+    }
+    assert.ok(await page.getByRole("slider", { name: "Waist circumference slider" }).isVisible());
+    assert.ok(await page.getByRole("textbox", { name: "Waist circumference" }).isVisible());
+    assert.ok(await page.getByRole("checkbox", { name: "Use Waist circumference" }).isChecked());
+
+    // The view buttons move the camera; the body stays in frame.
+    await page.getByRole("button", { name: "Side" }).click();
+    const side = await analysePng(browser.context, await shootViewport(page, "app-side-view"));
+    assert.ok(side.share > 0.02, "body visible from the side");
+    assert.ok(side.box.maxX - side.box.minX < px.box.maxX - px.box.minX, "narrower from the side");
+
+    // Resizing the window resizes the drawing buffer.
+    await page.setViewportSize({ width: 700, height: 640 });
+    await page.waitForFunction(() => {
+      const c = document.querySelector("#viewport canvas");
+      return c.width === c.clientWidth && c.height === c.clientHeight && c.width <= 700;
+    });
+    assertCleanLog(log);
+  } finally {
+    await page.close();
+  }
+});
+
+test("the same build works from a sub-path and asks nothing of other origins", async () => {
+  const url = new URL(kSubPath, subPathServer.url).href;
+  const { page, log } = await openPage(browser.context, url);
+  try {
+    await assertShowsBody(page, log);
+    const outside = log.requests.filter((r) => !r.startsWith(url));
+    assert.deepEqual(outside, [], "requests outside the sub-path");
+    assert.ok(
+      log.requests.some((r) => r.endsWith(".wasm")),
+      "the .wasm was fetched",
+    );
+    assert.ok(
+      log.requests.some((r) => r.endsWith("models/female.bfmodel")),
+      "the model was fetched from the app's own folder",
+    );
+  } finally {
+    await page.close();
+  }
+});
+
+test("a missing or broken model shows an error with Retry, and Retry recovers", async () => {
+  let mode = "missing";
+  const { page, log } = await openPage(browser.context, browser.server.url, {
+    beforeGoto: (p) =>
+      p.route("**/*.bfmodel", (route) => {
+        if (mode === "missing") return route.fulfill({ status: 404, body: "Not Found" });
+        if (mode === "garbage") return route.fulfill({ status: 200, body: "not a body model" });
+        return route.continue();
+      }),
+  });
+  try {
+    const expectError = async (code) => {
+      const hook = await hookOf(page);
+      assert.equal(hook.state, "error");
+      assert.equal(hook.error?.code, code);
+      assert.ok(await page.isVisible("#error"), "error panel visible");
+      assert.ok(await page.isVisible("#retry"), "retry button visible");
+      assert.ok((await page.textContent("#error-message")).length > 10, "error message shown");
+    };
+    await expectError("Io");
+    await shootPage(page, "app-model-missing");
+
+    mode = "garbage";
+    await page.click("#retry");
+    await waitForReady(page);
+    await expectError("ModelFormat");
+
+    mode = "real";
+    log.consoleErrors.length = 0; // the failures above were logged on purpose
+    log.badResponses.length = 0;
+    await page.click("#retry");
+    await waitForReady(page);
+    await assertShowsBody(page, log);
+  } finally {
+    await page.close();
+  }
+});
+
+test("runs under a strict Content-Security-Policy: no eval, nothing from other origins", async () => {
+  // 'wasm-unsafe-eval' allows compiling WebAssembly only; JavaScript eval and new Function stay
+  // forbidden, and every fetch, script, worker and style must come from the page's own origin.
+  const csp = [
+    "default-src 'self'",
+    "script-src 'self' 'wasm-unsafe-eval'",
+    "worker-src 'self'",
+    "connect-src 'self'",
+    "img-src 'self' data: blob:",
+    "style-src 'self'",
+    "object-src 'none'",
+    "base-uri 'self'",
+  ].join("; ");
+  const { page, log } = await openPage(browser.context, browser.server.url, {
+    beforeGoto: (p) =>
+      p.route(/\/(index\.html)?(#.*)?$/, async (route) => {
+        const response = await route.fetch();
+        await route.fulfill({
+          response,
+          headers: { ...response.headers(), "content-security-policy": csp },
+        });
+      }),
+  });
+  try {
+    await assertShowsBody(page, log);
+  } finally {
+    await page.close();
+  }
+});

@@ -1,0 +1,119 @@
+// The estimator off the main thread: one bodyfit worker (the package's createBodyfitWorker), the
+// female and male models loaded in it on demand, and the bookkeeping the page needs on top of the
+// package's "latest wins": a sequence number so a stale answer is never shown after a newer one,
+// and round-trip times per stage as the page sees them.
+import { createBodyfitWorker, BodyfitError, SupersededError } from "bodyfit";
+
+// Shipped beside index.html by vite.config.js; relative, so any sub-path works.
+export function modelUrl(sex) {
+  return new URL(`models/${sex}.bfmodel`, document.baseURI);
+}
+
+/** The model's bytes; failures are BodyfitError 'Io', as the package reports its own fetches. */
+async function fetchModel(sex) {
+  const url = modelUrl(sex);
+  let response;
+  try {
+    response = await fetch(url);
+  } catch (err) {
+    throw new BodyfitError("Io", `cannot fetch model ${url.href}: ${err.message}`);
+  }
+  if (!response.ok) {
+    throw new BodyfitError("Io", `cannot fetch model ${url.href}: HTTP ${response.status}`);
+  }
+  return new Uint8Array(await response.arrayBuffer());
+}
+
+// The package's client spawns its worker itself (so Vite can bundle the worker script) and does
+// not hand it out; BodyfitWorker has no crash hook. To let tests crash the module the way a real
+// trap would, the page remembers the latest Worker it constructs. Everything else passes through.
+let latestWorker = null;
+
+function captureWorkers() {
+  if (globalThis.Worker?.bodyfitCapturing) return;
+  const NativeWorker = globalThis.Worker;
+  globalThis.Worker = class extends NativeWorker {
+    static bodyfitCapturing = true;
+    constructor(...args) {
+      super(...args);
+      latestWorker = this;
+    }
+  };
+}
+
+export class Engine {
+  constructor() {
+    this.worker = null;
+    this.models = new Map(); // sex → Promise<WorkerModel>
+    this.sequence = 0;
+    this.pending = 0;
+    this.onRestart = null;
+  }
+
+  /** Starts the worker (memoised while it succeeds; Retry calls it again after a failure). */
+  start() {
+    captureWorkers();
+    this.started ??= createBodyfitWorker().then(
+      (worker) => {
+        this.worker = worker;
+        worker.onrestart = (restarts) => this.onRestart?.(restarts);
+        return worker;
+      },
+      (err) => {
+        this.started = null;
+        throw err;
+      },
+    );
+    return this.started;
+  }
+
+  /** The model of a sex, loaded once (a failed load is forgotten, so Retry loads again). */
+  model(sex) {
+    if (!this.models.has(sex)) {
+      // The download runs while the worker compiles its wasm, not after: on a first load these
+      // are the two long steps, and they are independent.
+      const bytes = fetchModel(sex);
+      bytes.catch(() => {}); // reported through `loading` below
+      const loading = this.start().then(async (worker) => worker.loadModel(await bytes));
+      loading.catch(() => this.models.delete(sex));
+      this.models.set(sex, loading);
+    }
+    return this.models.get(sex);
+  }
+
+  /**
+   * Estimates a body. Resolves to {result, roundTripMs, sequence} or to null when a newer request
+   * superseded this one before it ran; rejects as WorkerModel.estimate does.
+   */
+  async estimate(model, measurements, stages) {
+    const sequence = ++this.sequence;
+    const start = performance.now();
+    this.pending++;
+    try {
+      const result = await model.estimate(measurements, { stages, explain: true });
+      return { result, sequence, roundTripMs: performance.now() - start };
+    } catch (err) {
+      if (err instanceof SupersededError) return null;
+      throw err;
+    } finally {
+      this.pending--;
+    }
+  }
+
+  /**
+   * Test hook: makes the worker's wasm module trap (the protocol's crashForTesting request), as a
+   * real WebAssembly.RuntimeError would; the client then restarts the worker. Returns false when
+   * there is no worker to crash.
+   */
+  crashForTesting() {
+    if (!latestWorker) return false;
+    // Negative ids are never the client's own (it counts from 1), so no request of its is
+    // answered by this message; the 'crashed' reply makes the client replace the worker.
+    latestWorker.postMessage({ type: "crashForTesting", id: -1 });
+    return true;
+  }
+
+  get restarts() {
+    return this.worker?.restarts ?? 0;
+  }
+}

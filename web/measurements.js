@@ -1,0 +1,54 @@
+// What the page knows about a measurement beyond the model's own description: its label, its
+// group in the editor, its allowed range, and how close an achieved value is to the requested one.
+
+export const kGroups = [
+  { id: "lengths", title: "Lengths and heights", kinds: ["height", "euclidean", "geodesic"] },
+  { id: "girths", title: "Girths", kinds: ["girth"] },
+  { id: "mass", title: "Body mass", kinds: ["volume"] },
+];
+
+// The slider (and the accepted range of the numeric field) spans the model's population mean
+// ± kRangeSd standard deviations: wide enough for nearly every adult of the survey, narrow enough
+// that the model is not asked for bodies it has never seen.
+export const kRangeSd = 4;
+
+// ISO 20685-1 allowance bands: within the allowance, near (up to kNearFactor × allowance), outside.
+export const kNearFactor = 2;
+
+export function groupOf(measurement) {
+  return kGroups.find((g) => g.kinds.includes(measurement.kind))?.id ?? "lengths";
+}
+
+/** "waist_circumference" → "Waist circumference". */
+export function labelOf(name) {
+  const words = name.replaceAll("_", " ");
+  return words.charAt(0).toUpperCase() + words.slice(1);
+}
+
+/** The allowed range {min, max} in model units (mm, kg). */
+export function rangeOf(measurement) {
+  const { populationMean: mean, populationSd: sd } = measurement;
+  let min = mean - kRangeSd * sd;
+  let max = mean + kRangeSd * sd;
+  // A model that states its own plausible range narrows ours, never widens it.
+  if (Number.isFinite(measurement.min)) min = Math.max(min, measurement.min);
+  if (Number.isFinite(measurement.max)) max = Math.min(max, measurement.max);
+  return { min: Math.max(min, 0.1 * mean), max };
+}
+
+/** 'within' | 'near' | 'outside' for an achieved value against the requested one. */
+export function fitClass(requested, achieved, allowance) {
+  const error = Math.abs(achieved - requested);
+  if (error <= allowance) return "within";
+  if (error <= kNearFactor * allowance) return "near";
+  return "outside";
+}
+
+/**
+ * A value as the page stores it: 0.01 mm, or 1 g for body mass. Every value entering the state
+ * goes through this, and the URL writes exactly these digits, so a link reopens the same numbers.
+ */
+export function quantise(value, name) {
+  const decimals = name === "body_mass" ? 3 : 2;
+  return Number(value.toFixed(decimals));
+}
