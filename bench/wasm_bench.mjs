@@ -3,12 +3,15 @@
 //   BODYFIT_MODEL=path   the model (default data/models/female.bfmodel)
 //   BENCH_REPS=n         timed estimates per case and stage (default 25, after 5 warm-up runs)
 //   BENCH_NATIVE=0       skip the native side (it runs build/bin/bodyfit estimate per input)
-// Times are medians. "core" is the sum of the estimate's own stage timings (linear, pca, full,
-// measure) on both sides, so the ratio compares the same work; "call" is the whole JS call in
-// wasm (conversions, normals and, with explain, the explain pass included).
+// Times are medians, wall clock unless marked cpu. "core" is the sum of the estimate's own stage
+// timings (linear, pca, full, measure) on both sides, so the ratio compares the same work; the
+// native side is one estimate per CLI process (its report's timings), so it includes first-touch
+// costs a warm wasm loop does not have. "call" is the whole JS call in wasm (reconstruction,
+// conversions, normals and, with +explain, the explain pass); "call cpu" is its process CPU time,
+// steadier than wall time on a shared machine.
 import { execFileSync } from "node:child_process";
 import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
-import { tmpdir } from "node:os";
+import { loadavg, tmpdir } from "node:os";
 import { join } from "node:path";
 import { gzipSync } from "node:zlib";
 
@@ -61,12 +64,16 @@ function wasmRun(measurements, stages, explain) {
   for (let i = 0; i < 5; i++) model.estimate(measurements, { stages, explain });
   const core = [];
   const call = [];
+  const cpu = [];
   for (let i = 0; i < reps; i++) {
+    const before = process.cpuUsage();
     const r = model.estimate(measurements, { stages, explain });
+    const used = process.cpuUsage(before);
     core.push(coreMs(r.timings));
     call.push(r.timings.total);
+    cpu.push((used.user + used.system) / 1000);
   }
-  return { core: median(core), call: median(call) };
+  return { core: median(core), call: median(call), cpu: median(cpu) };
 }
 
 function nativeRun(measurements, stages) {
@@ -98,12 +105,26 @@ function nativeRun(measurements, stages) {
 const wasm = readFileSync(wasmPath);
 console.log(`model ${modelPath}, ${model.vertexCount} vertices, ${model.components} components`);
 console.log(
+  `load average ${loadavg()
+    .map((x) => x.toFixed(1))
+    .join(" ")} (busy machines give noisy times)`,
+);
+console.log(
   `wasm size: ${(wasm.length / 1024).toFixed(1)} KB raw, ${(gzipSync(wasm, { level: 9 }).length / 1024).toFixed(1)} KB gzip (-9); ` +
     `bodyfit_core.mjs ${(readFileSync(wasmPath.replace(/\.wasm$/, ".mjs")).length / 1024).toFixed(1)} KB`,
 );
 console.log(`medians of ${reps} (native: of ${Math.max(5, Math.ceil(reps / 2))} CLI runs), ms`);
 console.log(
-  ["case".padEnd(16), "stages", "wasm core", "wasm call", "+explain", "native", "ratio"].join("\t"),
+  [
+    "case".padEnd(16),
+    "stages",
+    "wasm core",
+    "wasm call",
+    "call cpu",
+    "+explain",
+    "native core",
+    "ratio (core)",
+  ].join("\t"),
 );
 const ratios = { linear: [], full: [] };
 for (const [name, measurements] of Object.entries(cases)) {
@@ -119,6 +140,7 @@ for (const [name, measurements] of Object.entries(cases)) {
         stages,
         fmt(plain.core),
         fmt(plain.call),
+        fmt(plain.cpu),
         fmt(explained.call),
         fmt(native),
         ratio ? ratio.toFixed(2) : "-",
@@ -130,3 +152,28 @@ for (const stages of ["linear", "full"])
   if (ratios[stages].length)
     console.log(`median wasm/native ratio, ${stages}: ${median(ratios[stages]).toFixed(2)}`);
 model.dispose();
+
+// The native estimate benchmark (issue 5), when this build has it: warm, in one process.
+const nativeBench = join(root, "build/bin/bodyfit_bench");
+if (process.env.BENCH_NATIVE !== "0" && existsSync(nativeBench)) {
+  const list = execFileSync(nativeBench, ["--benchmark_list_tests"], { encoding: "utf8" });
+  if (/Estimat/.test(list)) {
+    const json = JSON.parse(
+      execFileSync(
+        nativeBench,
+        [
+          "--benchmark_filter=Estimat",
+          "--benchmark_repetitions=5",
+          "--benchmark_report_aggregates_only=true",
+          "--benchmark_format=json",
+        ],
+        { encoding: "utf8", env: { ...process.env, BODYFIT_MODEL_DIR: join(modelPath, "..") } },
+      ),
+    );
+    console.log("native bodyfit_bench (warm, its own inputs), medians:");
+    for (const b of json.benchmarks.filter((b) => b.aggregate_name === "median"))
+      console.log(
+        `  ${b.run_name}: ${(b.real_time / (b.time_unit === "us" ? 1e3 : b.time_unit === "ns" ? 1e6 : 1)).toFixed(2)} ms`,
+      );
+  }
+}

@@ -38,7 +38,9 @@ async function nodeWorker(url) {
 
 async function spawn(options) {
   if (options.createWorker) return options.createWorker();
-  if (isNode) return nodeWorker(options.workerUrl ?? new URL("./worker.js", import.meta.url));
+  // A variable, not a literal: bundlers must not copy worker.js as a raw asset for this branch.
+  const script = "./worker.js";
+  if (isNode) return nodeWorker(options.workerUrl ?? new URL(script, import.meta.url));
   if (options.workerUrl) return new Worker(options.workerUrl, { type: "module" });
   // This literal form is what Vite (and webpack, Parcel) recognise and bundle.
   return new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
