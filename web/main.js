@@ -1,36 +1,18 @@
 // Page entry: wires the viewer, the measurement editor and the estimator (a Web Worker) together.
 // State is mirrored on <body data-state="loading|ready|error"> and on window.__bodyfit (a test
 // hook). While a slider moves, a linear estimate runs once per frame; on release, the full one.
-import { BodyfitError, WorkerCrashedError } from "bodyfit";
-import { Viewer } from "./viewer.js";
+import { kErrorText, kDefaultErrorText, errorCode } from "./error_text.js";
+import { renderFitSummary } from "./fit_summary.js";
+import { statusText } from "./status_line.js";
+import { wireDropTarget } from "./drop_target.js";
 import { MeasurementEditor } from "./editor.js";
 import { Engine } from "./engine.js";
 import { kPresets, kDefaultPreset, presetValues } from "./presets.js";
 import { encodeState, decodeState } from "./url_state.js";
-import { labelOf, rangeOf, fitClass, quantise } from "./measurements.js";
+import { labelOf, rangeOf, quantise } from "./measurements.js";
 import { unitOf, formatNumber, formatValue } from "./units.js";
-import {
-  exportGlb,
-  exportObj,
-  exportStl,
-  measurementsJson,
-  parseMeasurementsJson,
-  download,
-} from "./exports.js";
+import { measurementsJson, parseMeasurementsJson, download } from "./measurements_file.js";
 
-// The UI maps error codes to text; it never parses messages (DESIGN.md, "Errors").
-const kErrorText = {
-  Io: "The body model could not be downloaded.",
-  ModelFormat: "The body model file is damaged or is not a bodyfit model.",
-  ModelVersion: "The body model file was made for a different version of bodyfit.",
-  WebGL: "WebGL is not available in this browser, so the body cannot be drawn.",
-  WorkerCrashed: "The body engine crashed and was restarted. Your measurements are kept.",
-  MeasurementOutOfRange: "A measurement is outside the range the model accepts.",
-  InvalidArgument: "The model did not accept these measurements.",
-  OptimizationFailed: "The model could not find a body for these measurements.",
-  NoIntersection: "A measurement could not be taken on the body.",
-};
-const kDefaultErrorText = "Something went wrong while computing the body.";
 // Round-trip times kept per stage for the medians in the status line and the test hook.
 const kTimingWindow = 50;
 
@@ -229,7 +211,7 @@ function showResult(result) {
   viewer.setBody(result);
   showTapes();
   editor.setResult(result);
-  renderFitSummary(result);
+  renderFitSummary(ui.fitSummary, ui.warnings, result, measurementOf);
   hook.estimates++;
   hook.vertexCount = result.positions.length / 3;
   hook.triangleCount = result.indices.length / 3;
@@ -248,60 +230,19 @@ function showTapes() {
   viewer.setTapes(lastResult.explain, state.included, state.focused);
 }
 
-function renderFitSummary(result) {
-  const counts = { within: 0, near: 0, outside: 0 };
-  for (const [name, requested] of Object.entries(result.requested)) {
-    const achieved = result.achieved[name];
-    const m = measurementOf(name);
-    if (m && Number.isFinite(achieved)) counts[fitClass(requested, achieved, m.allowance)]++;
-  }
-  const used = Object.keys(result.requested).length;
-  const predicted = Object.keys(result.predicted).length;
-  ui.fitSummary.textContent =
-    used === 0
-      ? "No measurement is used: this is the population's mean body."
-      : `${used} used: ${counts.within} within, ${counts.near} near, ${counts.outside} outside ` +
-        `the allowance. ${predicted} predicted from them.`;
-  ui.fitSummary.dataset.fit = counts.outside ? "outside" : counts.near ? "near" : "within";
-  ui.warnings.replaceChildren(
-    ...result.warnings.map((w) => Object.assign(document.createElement("li"), { textContent: w })),
-  );
-}
-
 // ---- status, notices, errors -----------------------------------------------------------------
-
-function median(values) {
-  if (values.length === 0) return null;
-  const sorted = [...values].sort((a, b) => a - b);
-  return sorted[Math.floor(sorted.length / 2)];
-}
-
-function formatMs(ms) {
-  return ms < 10 ? `${ms.toFixed(1)} ms` : `${Math.round(ms)} ms`;
-}
 
 function updateStatus(running) {
   if (hook.state === "error") return;
-  const parts = [];
-  if (running === "linear") parts.push("Live");
-  else if (running) parts.push("Refining…");
-  else if (engine.pending > 0) parts.push("Working…");
-  else parts.push(model ? `Ready · ${state.sex} model` : "Loading…");
-  for (const stage of ["linear", "full"]) {
-    const ms = median(hook.timings[stage]);
-    if (ms !== null) parts.push(`${stage} ${formatMs(ms)}`);
-  }
-  if (hook.firstBodyMs !== null) parts.push(`first body ${formatMs(hook.firstBodyMs)}`);
-  if (lastResult)
-    parts.push(`${(lastResult.positions.length / 3).toLocaleString("en-US")} vertices`);
-  ui.status.textContent = parts.join(" · ");
+  ui.status.textContent = statusText({
+    running,
+    pending: engine.pending,
+    sex: model ? state.sex : null,
+    timings: hook.timings,
+    firstBodyMs: hook.firstBodyMs,
+    vertices: lastResult ? lastResult.positions.length / 3 : null,
+  });
   document.body.dataset.busy = String(engine.pending > 0);
-}
-
-function errorCode(err) {
-  if (err instanceof WorkerCrashedError) return "WorkerCrashed";
-  if (err instanceof BodyfitError) return err.code;
-  return err?.code ?? "Unknown";
 }
 
 /** A non-fatal problem: the body stays, a message (and maybe Retry) shows over the viewer. */
@@ -449,7 +390,10 @@ function useModel(next) {
 
 // ---- start -----------------------------------------------------------------------------------
 
-function createViewer() {
+// three.js is most of the page's JavaScript: it loads as its own chunk while the worker compiles
+// the wasm and the model downloads, instead of before them.
+async function createViewer() {
+  const { Viewer } = await import("./viewer.js");
   try {
     return new Viewer(ui.viewport);
   } catch (err) {
@@ -467,16 +411,18 @@ async function load() {
   setState("loading");
   hook.error = null;
   ui.status.textContent = "Loading…";
-  viewer ??= createViewer();
   const link = decodeState(location.hash);
   if (link?.sex) state.sex = link.sex;
   if (link?.units) state.units = link.units;
   if (link?.tapes !== undefined) state.tapes = link.tapes;
+  const loadingModel = engine.model(state.sex); // starts the worker and the download
   engine.start().then(
     () => mark("worker"),
     () => {},
   );
-  useModel(await engine.model(state.sex));
+  viewer ??= await createViewer();
+  mark("viewer");
+  useModel(await loadingModel);
   mark("model");
   if (!(link?.measurements && applyMeasurements(link.measurements, "link"))) {
     applyPreset(kDefaultPreset);
@@ -529,6 +475,7 @@ async function exportAs(kind) {
   if (!lastResult || !viewer?.hasBody) return;
   const base = `bodyfit-${state.sex}`;
   try {
+    const { exportGlb, exportObj, exportStl } = await import("./exports.js");
     if (kind === "glb") download(await exportGlb(viewer.mesh), `${base}.glb`);
     if (kind === "obj") download(exportObj(viewer.mesh), `${base}.obj`);
     if (kind === "stl") download(exportStl(viewer.mesh), `${base}.stl`);
@@ -617,7 +564,7 @@ function wireControls() {
     ui.importFile.value = "";
   });
   ui.editor.addEventListener("submit", (e) => e.preventDefault());
-  wireDragAndDrop();
+  wireDropTarget(ui.dropOverlay, importFile);
   // A link pasted into the address bar of an open page changes only the fragment.
   window.addEventListener("hashchange", async () => {
     const link = decodeState(location.hash);
@@ -629,31 +576,6 @@ function wireControls() {
     commit();
   });
   engine.onRestart = () => updateStatus();
-}
-
-function wireDragAndDrop() {
-  const hasFiles = (e) => [...(e.dataTransfer?.types ?? [])].includes("Files");
-  let depth = 0;
-  window.addEventListener("dragenter", (e) => {
-    if (!hasFiles(e)) return;
-    depth++;
-    ui.dropOverlay.hidden = false;
-  });
-  window.addEventListener("dragleave", () => {
-    depth = Math.max(0, depth - 1);
-    if (depth === 0) ui.dropOverlay.hidden = true;
-  });
-  window.addEventListener("dragover", (e) => {
-    if (hasFiles(e)) e.preventDefault(); // allows the drop
-  });
-  window.addEventListener("drop", (e) => {
-    if (!hasFiles(e)) return;
-    e.preventDefault();
-    depth = 0;
-    ui.dropOverlay.hidden = true;
-    const [file] = e.dataTransfer.files;
-    if (file) importFile(file);
-  });
 }
 
 wireControls();

@@ -14,6 +14,7 @@ import {
   hookOf,
   assertCleanLog,
   analysePng,
+  pixelDifference,
   shootPage,
   shootViewport,
   kDistDir,
@@ -102,6 +103,16 @@ test("load and first body: lit, shaded, whole in frame on the floor grid, every 
     const side = await analysePng(browser.context, await shootViewport(page, "app-side-view"));
     assert.ok(side.share > 0.02, "body visible from the side");
     assert.ok(side.box.maxX - side.box.minX < px.box.maxX - px.box.minX, "narrower from the side");
+
+    // The tape lines can be hidden and shown again.
+    await page.getByRole("button", { name: "Front" }).click();
+    const withTapes = await shootViewport(page, "app-front-tapes");
+    await page.getByRole("checkbox", { name: "Tape lines" }).uncheck();
+    const withoutTapes = await shootViewport(page, "app-front-no-tapes");
+    const tapePixels = await pixelDifference(browser.context, withTapes, withoutTapes);
+    assert.ok(tapePixels > 0.001, `hiding the tapes changed ${(100 * tapePixels).toFixed(3)} %`);
+    assert.match(page.url(), /tapes=0/);
+    await page.getByRole("checkbox", { name: "Tape lines" }).check();
 
     // Resizing the window resizes the drawing buffer.
     await page.setViewportSize({ width: 700, height: 640 });
@@ -198,6 +209,17 @@ test("runs under a strict Content-Security-Policy: no eval, nothing from other o
   });
   try {
     await assertShowsBody(page, log);
+    // The policy is in force: a string timer (compiled later by the page, not by the test
+    // driver) is refused, and the refusal is reported as a violation.
+    const evalBlocked = await page.evaluate(async () => {
+      let violation = false;
+      document.addEventListener("securitypolicyviolation", () => (violation = true));
+      window.__stringTimerRan = false;
+      setTimeout("window.__stringTimerRan = true", 0);
+      await new Promise((resolve) => setTimeout(resolve, 200));
+      return violation && !window.__stringTimerRan;
+    });
+    assert.equal(evalBlocked, true, "eval is blocked by the policy");
   } finally {
     await page.close();
   }

@@ -253,3 +253,32 @@ test("the URL holds the state: a copied link reopens the same body", async () =>
     await second?.page.close();
   }
 });
+
+test("presets set a few key measurements from the model's population; Reset returns", async () => {
+  const { page, log } = await openApp();
+  try {
+    const info = await page.evaluate(() => window.__bodyfit.measurementInfo());
+    const stature = info.find((m) => m.name === "stature");
+    let hook = await hookOf(page);
+    const average = hook.result.requested;
+    assert.ok(Math.abs(average.stature - stature.populationMean) < 0.01, "average: the mean");
+
+    await page.getByRole("button", { name: "Tall" }).click();
+    hook = await waitForFullBody(page, { after: hook.estimates });
+    const z = (hook.result.requested.stature - stature.populationMean) / stature.populationSd;
+    assert.ok(z > 1.5, `tall is ${z.toFixed(2)} SD above the mean`);
+    assert.ok(Object.keys(hook.result.predicted).length > 10, "the rest is predicted");
+
+    await page.getByRole("button", { name: "Plus size" }).click();
+    hook = await waitForFullBody(page, { after: hook.estimates });
+    assert.ok(hook.result.requested.waist_circumference > average.waist_circumference);
+    await shootPage(page, "editor-preset-plus");
+
+    await page.getByRole("button", { name: "Reset" }).click();
+    hook = await waitForFullBody(page, { after: hook.estimates });
+    assert.deepEqual(hook.result.requested, average);
+    assertCleanLog(log);
+  } finally {
+    await page.close();
+  }
+});
