@@ -60,8 +60,14 @@ if (!existsSync(modelPath)) {
 const bodyfit = await createBodyfit();
 const model = await bodyfit.loadModel(modelPath);
 
+// V8 runs new wasm code in its baseline compiler and optimises it in the background: time only
+// after a few seconds of work, as a page does after its first estimates.
+const warmStart = performance.now();
+while (performance.now() - warmStart < 3000)
+  for (const m of Object.values(cases)) model.estimate(m, { stages: "full" });
+
 function wasmRun(measurements, stages, explain) {
-  for (let i = 0; i < 5; i++) model.estimate(measurements, { stages, explain });
+  for (let i = 0; i < 3; i++) model.estimate(measurements, { stages, explain });
   const core = [];
   const call = [];
   const cpu = [];

@@ -353,12 +353,17 @@ export interface BodyfitWorker {
   dispose(): void;
 }
 
-/** What the client needs of a worker: a DOM Worker fits, a node:worker_threads one is wrapped. */
+/**
+ * What the client needs of a worker: a DOM Worker fits as it is (hence the loose types), a
+ * node:worker_threads one is wrapped. The client posts WorkerRequest messages (with their
+ * ArrayBuffers in the transfer list), reads `event.data` as a WorkerResponse in `onmessage`, and
+ * treats `onerror` (`event.message`) as a crash.
+ */
 export interface WorkerLike {
-  postMessage(message: WorkerRequest, transfer?: Transferable[]): void;
+  postMessage(message: any, transfer?: any[]): void;
   terminate(): void;
-  onmessage: ((event: { data: WorkerResponse }) => void) | null;
-  onerror: ((event: { message?: string; error?: unknown }) => void) | null;
+  onmessage: ((event: any) => any) | null;
+  onerror: ((event: any) => any) | null;
 }
 
 export interface CreateBodyfitWorkerOptions {

@@ -36,13 +36,20 @@ model.dispose();
 `;
 
 const typed = `
-import { createBodyfit, BodyfitError, type EstimateResult, type BodyfitErrorCode } from "bodyfit";
+import { createBodyfit, createBodyfitWorker, BodyfitError } from "bodyfit";
+import type { EstimateResult, BodyfitErrorCode, WorkerModel } from "bodyfit";
 const bodyfit = await createBodyfit();
 const model = await bodyfit.loadModel("female.bfmodel");
 const r: EstimateResult = model.estimate({ stature: 1700 }, { stages: "linear" });
 const x: number = r.positions[0] + r.achieved.stature + r.predicted.body_mass.sd;
 const code: BodyfitErrorCode | null = new BodyfitError("Io", "m").code;
 console.log(x, code, model.measurements[0].allowance, r.explain.stature?.points.length);
+const worker = await createBodyfitWorker({
+  createWorker: () => new Worker(new URL("worker.js", import.meta.url), { type: "module" }),
+});
+const remote: WorkerModel = await worker.loadModel(new Uint8Array(8));
+const p: Promise<EstimateResult> = remote.estimate({ stature: 1700 });
+worker.onrestart = (n: number) => console.log(n, p);
 `;
 
 test("npm pack, install the tarball offline in an empty folder, import and estimate", async () => {
