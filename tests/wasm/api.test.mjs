@@ -174,6 +174,16 @@ test("explain: the geometry of every measurement, in mm, consistent with its val
   model.dispose();
 });
 
+test("a time budget still gives a whole, finite body", async () => {
+  const bodyfit = await createBodyfit();
+  const model = await bodyfit.loadModel(modelPath("female"));
+  const r = model.estimate(inputs.ten, { stages: "full", timeBudgetMs: 1 });
+  assert.equal(r.positions.length, 3 * model.vertexCount);
+  assert.ok(r.positions.every(Number.isFinite));
+  assert.ok(r.converged || r.warnings.length > 0, "not converged says why");
+  model.dispose();
+});
+
 test("the mean body comes with the model", async () => {
   const bodyfit = await createBodyfit();
   const model = await bodyfit.loadModel(modelPath("male"));
