@@ -24,23 +24,6 @@ async function fetchModel(sex) {
   return new Uint8Array(await response.arrayBuffer());
 }
 
-// The package's client spawns its worker itself (so Vite can bundle the worker script) and does
-// not hand it out; BodyfitWorker has no crash hook. To let tests crash the module the way a real
-// trap would, the page remembers the latest Worker it constructs. Everything else passes through.
-let latestWorker = null;
-
-function captureWorkers() {
-  if (globalThis.Worker?.bodyfitCapturing) return;
-  const NativeWorker = globalThis.Worker;
-  globalThis.Worker = class extends NativeWorker {
-    static bodyfitCapturing = true;
-    constructor(...args) {
-      super(...args);
-      latestWorker = this;
-    }
-  };
-}
-
 export class Engine {
   constructor() {
     this.worker = null;
@@ -52,7 +35,6 @@ export class Engine {
 
   /** Starts the worker (memoised while it succeeds; Retry calls it again after a failure). */
   start() {
-    captureWorkers();
     this.started ??= createBodyfitWorker().then(
       (worker) => {
         this.worker = worker;
@@ -100,16 +82,23 @@ export class Engine {
     }
   }
 
+  /** Drops the worker and every model; the next model() starts a new worker. */
+  reset() {
+    this.worker?.dispose();
+    this.worker = null;
+    this.started = null;
+    this.models.clear();
+  }
+
   /**
-   * Test hook: makes the worker's wasm module trap (the protocol's crashForTesting request), as a
-   * real WebAssembly.RuntimeError would; the client then restarts the worker. Returns false when
-   * there is no worker to crash.
+   * Test hook: makes the worker's wasm module trap, as a real WebAssembly.RuntimeError would; the
+   * client then restarts the worker. The trap request is posted before this returns, so an
+   * estimate requested right after meets the dying module. Returns false without a worker.
+   * `_crashForTesting` is the package's own (undocumented) hook for its crash-restart tests.
    */
   crashForTesting() {
-    if (!latestWorker) return false;
-    // Negative ids are never the client's own (it counts from 1), so no request of its is
-    // answered by this message; the 'crashed' reply makes the client replace the worker.
-    latestWorker.postMessage({ type: "crashForTesting", id: -1 });
+    if (!this.worker?._crashForTesting) return false;
+    this.worker._crashForTesting().catch((err) => console.warn("bodyfit: crash hook", err));
     return true;
   }
 

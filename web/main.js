@@ -1,6 +1,7 @@
 // Page entry: wires the viewer, the measurement editor and the estimator (a Web Worker) together.
 // State is mirrored on <body data-state="loading|ready|error"> and on window.__bodyfit (a test
 // hook). While a slider moves, a linear estimate runs once per frame; on release, the full one.
+import { WorkerCrashedError } from "bodyfit";
 import { kErrorText, kDefaultErrorText, errorCode } from "./error_text.js";
 import { renderFitSummary } from "./fit_summary.js";
 import { statusText } from "./status_line.js";
@@ -59,6 +60,7 @@ let lastResult = null;
 let lastShownSequence = 0;
 let dragFrame = 0;
 let retryAction = null;
+let crashesInARow = 0;
 
 const hook = {
   state: "loading",
@@ -79,8 +81,9 @@ const hook = {
     return engine.pending;
   },
   get restarts() {
-    return engine.restarts;
+    return engine.restarts; // crashes the current worker was restarted after
   },
+  restartsCompleted: 0, // restarts that finished (the models loaded again)
   measurementInfo: () => model?.measurements.map((m) => ({ ...m })) ?? [],
   units: () => state.units,
   included: () => [...state.included],
@@ -166,10 +169,12 @@ async function run(stages) {
   try {
     answer = await engine.estimate(current, measurements, stages);
   } catch (err) {
-    if (current === model) showNotice(err, () => run("full"));
+    if (err instanceof WorkerCrashedError) crashesInARow++;
+    if (current === model) showNotice(err, () => retryAfter(err));
     updateStatus();
     return;
   }
+  crashesInARow = 0;
   // Superseded, or a newer body (or another model) is already on screen.
   if (answer === null || current !== model || answer.sequence < lastShownSequence) {
     updateStatus();
@@ -187,6 +192,25 @@ async function run(stages) {
   mark("result");
   showResult(answer.result);
   updateStatus();
+}
+
+/**
+ * Retry after a failed estimate. The package restarts a crashed worker by itself; after two
+ * crashes in a row a fresh worker (and model) is started here, in case its restart failed.
+ */
+async function retryAfter(err) {
+  if (err instanceof WorkerCrashedError && crashesInARow >= 2) {
+    crashesInARow = 0;
+    engine.reset();
+    try {
+      useModel(await engine.model(state.sex));
+      renderEditor();
+    } catch (loadErr) {
+      showNotice(loadErr, () => retryAfter(loadErr));
+      return;
+    }
+  }
+  await run("full");
 }
 
 /** With nothing included the model's mean body stands in, every measurement predicted. */
@@ -575,7 +599,10 @@ function wireControls() {
     if (link.measurements) applyMeasurements(link.measurements, "link");
     commit();
   });
-  engine.onRestart = () => updateStatus();
+  engine.onRestart = () => {
+    hook.restartsCompleted++;
+    updateStatus();
+  };
 }
 
 wireControls();

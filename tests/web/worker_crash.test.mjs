@@ -57,3 +57,26 @@ test("a crashed worker shows a message and Retry; the restarted worker computes 
     await page.close();
   }
 });
+
+test("two crashes in a row: Retry starts a fresh worker and the body comes back", async () => {
+  const { page, log } = await openPage(browser.context, browser.server.url);
+  try {
+    let hook = await waitForFullBody(page);
+    for (let i = 1; i <= 2; i++) {
+      await page.waitForFunction(() => window.__bodyfit.pending === 0);
+      await page.evaluate(() => window.__bodyfit.crashWorkerForTesting());
+      await page.waitForSelector("#notice:not([hidden])");
+      // The next trap must meet a running worker, not one still restarting.
+      await page.waitForFunction((n) => window.__bodyfit.restartsCompleted >= n, i);
+    }
+    hook = await hookOf(page);
+    assert.equal(hook.error?.code, "WorkerCrashed");
+    await page.click("#notice-retry");
+    const recovered = await waitForFullBody(page, { after: hook.estimates });
+    assert.equal(recovered.restarts, 0, "a new worker, not a restarted one");
+    assert.equal(recovered.state, "ready");
+    assertCleanLog(log);
+  } finally {
+    await page.close();
+  }
+});
