@@ -82,7 +82,11 @@ class WorkerClient {
     const wasmUrl = this.#options.wasmUrl ? String(this.#options.wasmUrl) : undefined;
     const ready = await this.#send({ type: "init", wasmUrl });
     this.version = ready.version;
-    for (const [modelId, entry] of models) await this.#sendModel(modelId, entry.bytes);
+    for (const [modelId, entry] of models) {
+      await this.#sendModel(modelId, entry.bytes);
+      // Disposed while the restart ran: free it in the new worker too.
+      if (!this.#models.has(modelId)) await this.#send({ type: "disposeModel", modelId });
+    }
     this.#state = "ready";
     this.#pump();
   }
@@ -90,6 +94,7 @@ class WorkerClient {
   #send(message, transfer = []) {
     const id = this.#nextId++;
     return new Promise((resolve, reject) => {
+      if (this.#worker === null) return reject(new WorkerCrashedError("the worker is not running"));
       this.#requests.set(id, { resolve, reject });
       this.#worker.postMessage({ ...message, id }, transfer);
     });
@@ -175,8 +180,10 @@ class WorkerClient {
   async loadModel(source) {
     this.#usable();
     const bytes = (await readSource(source)).slice();
-    await this.#ready;
-    this.#usable();
+    do {
+      await this.#ready; // again if a crash began a restart meanwhile
+      this.#usable();
+    } while (this.#state !== "ready");
     const modelId = this.#nextModelId++;
     const { info } = await this.#sendModel(modelId, bytes);
     const model = this.#makeModel(modelId, info);
