@@ -165,6 +165,9 @@ async function run(stages) {
     return;
   }
   updateStatus(stages);
+  // The first body's estimate shares the worker with the model load: it is counted in the
+  // first-body time, not in the per-update medians.
+  const firstLoad = hook.state !== "ready";
   let answer;
   try {
     answer = await engine.estimate(current, measurements, stages);
@@ -185,6 +188,7 @@ async function run(stages) {
     [hook.timings, answer.roundTripMs],
     [hook.wasmTimings, answer.result.timings?.total],
   ]) {
+    if (firstLoad) break;
     timings[stages].push(ms);
     if (timings[stages].length > kTimingWindow) timings[stages].shift();
   }

@@ -111,6 +111,9 @@ export class Viewer {
     this.animate = this.animate.bind(this);
     // Render on demand: controls emit 'change' while the user drags and while damping settles.
     this.controls.addEventListener("change", this.render);
+    // Until the user orbits or zooms, a resize frames the body again for the new aspect.
+    this.framedView = null;
+    this.controls.addEventListener("start", () => (this.framedView = null));
     // The container, not just the window, can change size (the side panel, a narrow layout).
     this.resizeObserver = new ResizeObserver(this.onWindowResize);
     this.resizeObserver.observe(this.container);
@@ -167,6 +170,7 @@ export class Viewer {
   /** Places the camera along `direction` so that the body fills the view with a small margin. */
   frameToFit(direction) {
     if (!this.hasBody) return;
+    this.framedView = direction;
     const box = this.mesh.geometry.boundingBox;
     const center = box.getCenter(new THREE.Vector3());
     const size = box.getSize(new THREE.Vector3());
@@ -197,15 +201,15 @@ export class Viewer {
 
   onWindowResize() {
     const { width, height } = this.size();
-    const canvas = this.renderer.domElement;
-    if (canvas.width === Math.round(width * this.renderer.getPixelRatio()) && this.sized) {
-      if (canvas.height === Math.round(height * this.renderer.getPixelRatio())) return;
-    }
+    // The observer and the window event often report the same size: do the work once.
+    const { width: w, height: h } = this.renderer.getSize(new THREE.Vector2());
+    if (this.sized && w === width && h === height) return;
     this.sized = true;
     this.camera.aspect = width / height;
     this.camera.updateProjectionMatrix();
     this.renderer.setSize(width, height);
     this.tapes.setResolution(width, height);
+    if (this.framedView) this.frameToFit(this.framedView);
     this.render();
   }
 

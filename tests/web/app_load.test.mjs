@@ -120,6 +120,7 @@ test("load and first body: lit, shaded, whole in frame on the floor grid, every 
       const c = document.querySelector("#viewport canvas");
       return c.width === c.clientWidth && c.height === c.clientHeight && c.width <= 700;
     });
+    await shootPage(page, "app-narrow-window");
     assertCleanLog(log);
   } finally {
     await page.close();

@@ -220,6 +220,8 @@ test("the URL holds the state: a copied link reopens the same body", async () =>
     hook = await waitForFullBody(page, { after: hook.estimates });
     await page.getByText("in · lb").click();
     await page.getByRole("button", { name: "Copy link" }).click();
+    // Copied, or (no clipboard permission) told how to copy it by hand.
+    await page.waitForFunction(() => document.getElementById("copy-feedback").textContent !== "");
     const url = page.url();
     assert.match(url, /sex=male/);
     assert.match(url, /waist_circumference:915/);
