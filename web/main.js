@@ -105,7 +105,8 @@ const editor = new MeasurementEditor(ui.editor, {
       // It starts where the model predicted it, so including it does not move the body.
       let value = lastResult?.predicted?.[name]?.mean ?? state.values[name];
       if (!Number.isFinite(value)) value = measurementOf(name).populationMean;
-      state.values[name] = quantise(value, name);
+      const { min, max } = rangeOf(measurementOf(name));
+      state.values[name] = quantise(Math.min(max, Math.max(min, value)), name);
       state.included.add(name);
     } else {
       state.included.delete(name);
@@ -382,13 +383,17 @@ function applyMeasurements(values, source) {
 
 /** Switches the body model; kept values outside the new model's range are clamped into it. */
 async function switchSex(sex) {
-  if (sex === state.sex && model) return;
+  if (sex === hook.sex && model) return;
   state.sex = sex;
   ui.status.textContent = `Loading the ${sex} model…`;
   let next;
   try {
     next = await engine.model(sex);
   } catch (err) {
+    if (state.sex !== sex) return;
+    state.sex = hook.sex; // the body on screen is still the other model's
+    renderEditor();
+    updateStatus();
     showNotice(err, () => switchSex(sex));
     return;
   }

@@ -225,3 +225,37 @@ test("runs under a strict Content-Security-Policy: no eval, nothing from other o
     await page.close();
   }
 });
+
+test("a failed switch to the other model keeps the body and offers Retry", async () => {
+  let failMale = true;
+  const { page, log } = await openPage(browser.context, browser.server.url, {
+    beforeGoto: (p) =>
+      p.route("**/male.bfmodel", (route) =>
+        failMale && !route.request().url().endsWith("female.bfmodel")
+          ? route.fulfill({ status: 404, body: "Not Found" })
+          : route.continue(),
+      ),
+  });
+  try {
+    const before = await waitForFullBody(page);
+    await page.getByText("Male", { exact: true }).click();
+    await page.waitForSelector("#notice:not([hidden])");
+    assert.match(await page.textContent("#notice-text"), /could not be downloaded/);
+    assert.ok(await page.getByRole("radio", { name: "Female" }).isChecked(), "back on Female");
+    const hook = await hookOf(page);
+    assert.equal(hook.sex, "female");
+    assert.equal(hook.estimates, before.estimates, "the body stays");
+    await shootPage(page, "app-switch-failed");
+
+    failMale = false;
+    log.consoleErrors.length = 0; // the 404 above, on purpose
+    log.badResponses.length = 0;
+    await page.click("#notice-retry");
+    await page.waitForFunction(() => window.__bodyfit.sex === "male");
+    await waitForFullBody(page, { after: before.estimates });
+    assert.ok(await page.getByRole("radio", { name: "Male", exact: true }).isChecked());
+    assertCleanLog(log);
+  } finally {
+    await page.close();
+  }
+});
