@@ -198,7 +198,7 @@ export interface EstimateTimings {
   measure: number;
   /** Computing explain geometry and normals. */
   explain: number;
-  /** Everything inside wasm, conversions included. */
+  /** The whole estimate call as the caller sees it (in the thread that ran it). */
   total: number;
 }
 
