@@ -64,10 +64,12 @@ test("load and first body: lit, shaded, whole in frame on the floor grid, every 
   const { page, log } = await openPage(browser.context, browser.server.url);
   try {
     const hook = await assertShowsBody(page, log);
-    const { linear, full } = hook.timings;
+    const marks = await page.evaluate(() => window.__bodyfit.marks);
     t.diagnostic(
-      `first body ${hook.firstBodyMs.toFixed(0)} ms after navigation start; ` +
-        `linear ${linear.map((x) => x.toFixed(1)).join(", ")} ms; full ${full.map((x) => x.toFixed(1)).join(", ")} ms`,
+      `first body ${hook.firstBodyMs.toFixed(0)} ms after navigation start ` +
+        `(milestones ${JSON.stringify(marks)}); first full update ` +
+        `${hook.timings.full.map((x) => x.toFixed(1)).join(", ")} ms in the page, ` +
+        `${hook.wasmTimings.full.map((x) => x.toFixed(1)).join(", ")} ms in wasm`,
     );
     await shootPage(page, "app-first-body");
     const px = await analysePng(

@@ -88,7 +88,12 @@ test("dragging a slider runs linear estimates; the release runs the full one", a
     await page.mouse.up();
     const after = await waitForFullBody(page, { after: before.estimates });
     const linearRuns = after.timings.linear.length - before.timings.linear.length;
-    t.diagnostic(`${linearRuns} linear estimates while dragging; ${JSON.stringify(after.timings)}`);
+    const median = (a) => [...a].sort((x, y) => x - y)[Math.floor(a.length / 2)]?.toFixed(1);
+    t.diagnostic(
+      `${linearRuns} linear estimates while dragging; median round trip in the page: linear ` +
+        `${median(after.timings.linear)} ms, full ${median(after.timings.full)} ms; in wasm: ` +
+        `linear ${median(after.wasmTimings.linear)} ms, full ${median(after.wasmTimings.full)} ms`,
+    );
     assert.ok(linearRuns >= 1, "at least one linear estimate during the drag");
     const requested = after.result.requested.hip_circumference;
     assert.ok(requested > before.result.requested.hip_circumference, "hips grew");
