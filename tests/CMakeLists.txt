@@ -20,6 +20,8 @@ add_executable(bodyfit_tests
   core/model_test.cpp
   core/model_fuzz_corpus_test.cpp
   core/refine_test.cpp
+  core/estimate_test.cpp
+  core/eval_test.cpp
 )
 target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools GTest::gtest_main)
 # Tests may reach private core headers (geometry/plane_cut.h ...) to test them directly.

@@ -15,6 +15,8 @@ add_library(bodyfit_tools STATIC
   population/population.cpp
   population/self_intersection.cpp
   cli/cmd_population.cpp
+  eval/eval.cpp
+  cli/cmd_eval.cpp
 )
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bodyfit_tools PUBLIC bodyfit_core nlohmann_json::nlohmann_json)

@@ -26,6 +26,7 @@ int runAnsurStats(const Args& args);
 int runFindLandmarks(const Args& args);
 int runMeasure(const Args& args);
 int runEstimate(const Args& args);
+int runEval(const Args& args);
 int runBuildModels(const Args& args);
 int runTrain(const Args& args);
 int runModelInfo(const Args& args);

@@ -32,6 +32,13 @@ commands:
   estimate --model M --batch subjects.csv --out-dir DIR [--stages ...]
         one body per CSV row (header: measurement names, optional id column; empty cells are
         left out), DIR/summary.csv with the achieved values; uses both cores
+  eval --model M[,M2...] --ansur DIR --out PREFIX [--subjects 200] [--threads 2]
+       [--held-out auto|file|rebuild|fresh|none] [--population FILE] [--fresh-bodies N]
+       [--fresh-seed S] [--max-held-out N] [--timing-subjects N] [--check-intersections 0|1]
+       [--ansur-stats FILE] [--basis BASIS]
+        the estimation report, PREFIX.md and PREFIX.json: held-out population bodies (the
+        model's test split from its population file, or rebuilt from its provenance; or fresh
+        bodies), ANSUR II subjects, few inputs against a least-squares floor, time per stage
   build-models [--n N] [--seed S] [--threads T] [--out-dir data/models] [--report FILE]
         rebuild the default models: per sex an ANSUR II-matched population and the shape model
         trained on it (data/models/female.bfmodel, male.bfmodel)
@@ -86,6 +93,7 @@ int main(int argc, char** argv) {
   if (a.command == "find-landmarks") return runFindLandmarks(a);
   if (a.command == "measure") return runMeasure(a);
   if (a.command == "estimate") return runEstimate(a);
+  if (a.command == "eval") return runEval(a);
   if (a.command == "build-models") return runBuildModels(a);
   if (a.command == "train") return runTrain(a);
   if (a.command == "model-info") return runModelInfo(a);

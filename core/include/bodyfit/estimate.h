@@ -15,6 +15,7 @@
 
 #include "bodyfit/mesh.h"
 #include "bodyfit/model.h"
+#include "bodyfit/refine.h"
 #include "bodyfit/status.h"
 
 namespace bodyfit {
@@ -36,26 +37,63 @@ struct PlausibleRange {
 };
 Result<PlausibleRange> plausibleRange(const std::string& measurement);
 
+// Stage 1's solver on the PCA weights. Both minimise the same energy.
+//   kGaussNewton (default): Levenberg–Marquardt on the K weights with the measurement Jacobian
+//       Aᵀ∇m (the engine's gradients); each iteration one measurement with gradients and one
+//       without. Few iterations: measured 5–10× faster than L-BFGS and lower energy (eval).
+//   kLbfgs: LBFGSpp on the same energy (the paper's choice), for comparison.
+enum class PcaSolver { kGaussNewton, kLbfgs };
+
 struct EstimateOptions {
   EstimateStages stages = EstimateStages::kFull;
-  // Stage 1: L-BFGS iterations, and the weight of the prior Σ w_k²/σ_k² against the measurement
-  // energy Σ ((m − target) / allowance)².
+  // Stage 1: iterations of its solver, and the weight γ of the prior Σ (w_k − a_k)²/σ_k² against
+  // the measurement energy Σ ((m − target) / allowance)² (a: see priorAtStart). γ = 1 measured
+  // best for the held-out vertex error (docs/evaluation.md): 1e-2 let stage 1 trade shape for
+  // the last fraction of a millimetre (4.5 → 8.8 mm vertex error), 100 held it too far off.
   int pcaIterations = 40;
-  double priorWeight = 1e-2;
+  double priorWeight = 1.0;
+  PcaSolver pcaSolver = PcaSolver::kGaussNewton;
+  // Stage 1 (Gauss–Newton) pulls the weights towards its start (true) or the model's mean.
+  bool priorAtStart = true;
+  // Stage 1 starts from the conditional mean given the requested values as noisy observations,
+  // τ_i = observationNoise × allowance_i (0: the exact conditional, the linear stage's body).
+  // 0.3 measured best among 0, 0.3, 1 (ANSUR fidelity and held-out vertex error).
+  double observationNoise = 0.3;
   // Stage 2 (see RefineOptions): outer iterations, and the paper's λ when usePaperEnergy.
   int refineIterations = 8;  // stops at tolerance; docs/stage2.md: 3 leaves 1 in 3 cases short
   bool usePaperEnergy = false;
+  // When stage 2 leaves requests unmet, solve it once more without them and keep the result
+  // that meets more requests within their allowance (the unmet ones are still reported).
+  bool retryWithoutUnmet = true;
   double lambda = 0.1;
   // Stop early (the result is flagged not converged) when this much time has passed (0: none).
   double timeBudgetMs = 0;
   // Called between steps with the stage name and its progress in [0, 1]; return false to cancel
   // (the estimate then fails with ErrorCode::kCancelled).
   std::function<bool(const char* stage, double progress)> progress;
+  // Trust region on the PCA weights, as a Mahalanobis distance r = √(Σ w_k² / σ_k²) from the
+  // model's mean (0: none). Linear prediction extrapolates without limit, and far outside the
+  // training population (a 1.60 m waist) the PCA body stops being a body: necks collapse or
+  // swallow the shoulders. A linear prediction beyond the bound is scaled back onto it, stage 1
+  // is held inside it (a penalty), and stage 2, whose smooth per-vertex change is not tied to
+  // the model's span, makes up the rest. Capping adds a warning; the requested values are never
+  // changed.
+  double maxMahalanobis = 25;
+  // Keep the body of every stage run (Estimate::stageBodies), each measured: for evaluation.
+  bool keepStages = false;
 };
 
 struct Prediction {
   double mean = 0;
   double sd = 0;
+};
+
+// The body after one stage and every measurement on it (definition order), when
+// EstimateOptions::keepStages.
+struct StageBody {
+  EstimateStages stage = EstimateStages::kLinear;
+  Mesh mesh;
+  std::vector<double> values;
 };
 
 struct StageTiming {
@@ -68,11 +106,19 @@ struct Estimate {
   MeasurementValues achieved;                   // every measurement, measured on `mesh`
   std::map<std::string, Prediction> predicted;  // measurements not given: conditional mean ± SD
   StageTiming timings;
+  // √(Σ w_k² / σ_k²) of the linear prediction (before any cap) and of the final PCA weights.
+  double linearMahalanobis = 0;
+  double pcaMahalanobis = 0;
   int pcaIterations = 0;
   int refineIterations = 0;
   bool converged = false;  // every requested measurement within its ISO 20685-1 allowance
   // Plain words, one per requested measurement that could not be met (and other notes).
   std::vector<std::string> warnings;
+  // Stage 2 only: why it stopped, and how far and how smoothly it moved the stage-1 body.
+  RefineStop refineStop = RefineStop::kConverged;
+  DisplacementStats refineDisplacement;
+  // With EstimateOptions::keepStages: linear, then pca and full as far as they ran.
+  std::vector<StageBody> stageBodies;
 };
 
 // Holds what every estimate with one model reuses: the measurement engine and the factored

@@ -119,8 +119,12 @@ namespace {
 class PcaEnergy {
  public:
   PcaEnergy(const Estimator::Impl& impl, const std::vector<int>& given,
-            const std::vector<double>& targets, double priorWeight)
-      : impl_(impl), given_(given), targets_(targets), priorWeight_(priorWeight) {}
+            const std::vector<double>& targets, double priorWeight, double maxMahalanobis)
+      : impl_(impl),
+        given_(given),
+        targets_(targets),
+        priorWeight_(priorWeight),
+        maxR2_(maxMahalanobis * maxMahalanobis) {}
 
   double operator()(const VectorXd& w, VectorXd& grad) {
     ++evaluations;
@@ -128,7 +132,13 @@ class PcaEnergy {
     const Mesh body = model.reconstruct(w);
     auto results = impl_.measurer->measureDetailed(body, true, false);
     grad = 2 * priorWeight_ * w.cwiseQuotient(model.variances());
-    double energy = priorWeight_ * w.cwiseProduct(w).cwiseQuotient(model.variances()).sum();
+    const double r2 = w.cwiseProduct(w).cwiseQuotient(model.variances()).sum();
+    double energy = priorWeight_ * r2;
+    if (maxR2_ > 0 && r2 > maxR2_) {  // the trust region: a quadratic wall outside r = max
+      const double excess = r2 - maxR2_;
+      energy += kWall * excess * excess;
+      grad += 4 * kWall * excess * w.cwiseQuotient(model.variances());
+    }
     if (!results.isOk()) {  // a plane missed the body: steer back with the prior alone
       failed = true;
       return energy + 1e12;
@@ -156,7 +166,106 @@ class PcaEnergy {
   const std::vector<int>& given_;
   const std::vector<double>& targets_;
   double priorWeight_;
+  double maxR2_;
+  static constexpr double kWall = 100;
 };
+
+// Stage 1 by Levenberg–Marquardt on the weights: residuals r_j = (m_j(Aw + μ) − t_j) / s_j,
+// the prior √γ w_k / σ_k, and (outside the trust region) the wall √c (r² − R²); normal equations
+// of size K, damped by ν·diag. A step is kept only if it lowers the energy (re-measured). Stops
+// when every |r_j| ≤ 0.05 (a twentieth of the allowance), the energy stops falling, or after
+// `iterations`. Returns the iterations taken; `failed` when the first body cannot be measured.
+int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
+                   const std::vector<double>& targets, const EstimateOptions& options,
+                   double maxMahalanobis, VectorXd& w, bool& failed) {
+  const ShapeModel& model = impl.model;
+  const MatrixXd& a = model.basis();
+  const Eigen::Index k = a.cols();
+  const VectorXd invVar = model.variances().cwiseInverse();
+  const double gamma = options.priorWeight, maxR2 = maxMahalanobis * maxMahalanobis;
+  constexpr double kWall = 100;
+  const std::size_t m = given.size();
+  // The prior pulls towards `anchor`: the start (the conditional mean: stage 1 then only
+  // corrects what the linear prediction missed) or the model's mean.
+  const VectorXd anchor = options.priorAtStart ? w : VectorXd::Zero(k);
+  auto energyOf = [&](const VectorXd& x, const std::vector<double>& values) {
+    const double r2 = x.cwiseProduct(x).cwiseProduct(invVar).sum();
+    double e = gamma * (x - anchor).cwiseProduct(x - anchor).cwiseProduct(invVar).sum();
+    if (maxR2 > 0 && r2 > maxR2) e += kWall * (r2 - maxR2) * (r2 - maxR2);
+    for (std::size_t j = 0; j < m; ++j) {
+      const double r = (values[given[j]] - targets[j]) / impl.allowance[given[j]];
+      e += r * r;
+    }
+    return e;
+  };
+  double nu = 1e-3;
+  int taken = 0;
+  bool done = false;
+  for (int iteration = 0; iteration < options.pcaIterations && !done; ++iteration) {
+    auto measured = impl.measurer->measureDetailed(model.reconstruct(w), true, false);
+    if (!measured.isOk()) {
+      failed = taken == 0;
+      break;
+    }
+    std::vector<double> values(measured.value().size());
+    for (std::size_t i = 0; i < values.size(); ++i) values[i] = measured.value()[i].value;
+    const double energy = energyOf(w, values);
+    MatrixXd jac(static_cast<Eigen::Index>(m), k);
+    VectorXd res(static_cast<Eigen::Index>(m));
+    double worst = 0;
+    for (std::size_t j = 0; j < m; ++j) {
+      const MeasurementResult& r = measured.value()[given[j]];
+      const double s = impl.allowance[given[j]];
+      res[static_cast<Eigen::Index>(j)] = (r.value - targets[j]) / s;
+      worst = std::max(worst, std::abs(res[static_cast<Eigen::Index>(j)]));
+      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(k);
+      for (std::size_t e = 0; e < r.gradient.vertices.size(); ++e) {
+        const Eigen::Index base = 3 * static_cast<Eigen::Index>(r.gradient.vertices[e]);
+        for (int c = 0; c < 3; ++c) row += (r.gradient.d[e][c] / s) * a.row(base + c);
+      }
+      jac.row(static_cast<Eigen::Index>(j)) = row;
+    }
+    if (worst <= 0.05) break;
+    MatrixXd h = jac.transpose() * jac;
+    VectorXd g = jac.transpose() * res;
+    h.diagonal() += gamma * invVar;
+    g += gamma * invVar.cwiseProduct(w - anchor);
+    const double r2 = w.cwiseProduct(w).cwiseProduct(invVar).sum();
+    if (maxR2 > 0 && r2 > maxR2) {  // wall residual √c (r² − R²), gradient 2√c D w
+      const VectorXd dw = 2 * std::sqrt(kWall) * invVar.cwiseProduct(w);
+      h += dw * dw.transpose();
+      g += dw * (std::sqrt(kWall) * (r2 - maxR2));
+    }
+    bool accepted = false;
+    for (int attempt = 0; attempt < 8 && !accepted; ++attempt) {
+      MatrixXd damped = h;
+      damped.diagonal() += nu * h.diagonal().cwiseMax(1e-12);
+      const VectorXd step = damped.ldlt().solve(-g);
+      if (!step.allFinite()) {
+        nu *= 10;
+        continue;
+      }
+      const VectorXd candidate = w + step;
+      auto values2 = impl.measurer->measure(model.reconstruct(candidate));
+      if (values2.isOk() && energyOf(candidate, values2.value()) < energy) {
+        const double drop = energy - energyOf(candidate, values2.value());
+        w = candidate;
+        nu = std::max(1e-7, nu / 3);
+        accepted = true;
+        ++taken;
+        done = drop < 1e-3 * energy;  // no longer worth a measurement
+      } else {
+        nu *= 8;
+      }
+    }
+    if (!accepted) break;
+  }
+  return taken;
+}
+
+double mahalanobis(const ShapeModel& model, const VectorXd& w) {
+  return std::sqrt(w.cwiseProduct(w).cwiseQuotient(model.variances()).sum());
+}
 
 }  // namespace
 
@@ -203,9 +312,60 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
       model, given, Eigen::Map<const VectorXd>(targets.data(), targets.size()));
   out.timings.linearMs = msSince(start);
   VectorXd weights = linear.weights;
+  out.linearMahalanobis = mahalanobis(model, weights);
+  if (options.maxMahalanobis > 0 && out.linearMahalanobis > options.maxMahalanobis) {
+    weights *= options.maxMahalanobis / out.linearMahalanobis;
+    out.warnings.push_back(
+        "the requested measurements lie far outside the training population (Mahalanobis "
+        "distance " +
+        formatNumber(out.linearMahalanobis) +
+        " of the linear prediction): the model's part of "
+        "the body was held at distance " +
+        formatNumber(options.maxMahalanobis) + " and the per-vertex refinement makes up the rest");
+  }
   if (!keepGoing("linear", 1)) return cancelled();
+  // Stage 1 starts from the conditional mean with the requested values taken as noisy
+  // observations (Σ_SS + diag(τ²), τ = observationNoise × allowance): real measurement vectors
+  // disagree with the model's measurement manifold by more than its tiny ridge allows, and the
+  // exact conditional then extrapolates along directions the population barely varies in.
+  VectorXd start1 = weights;
+  if (options.stages != EstimateStages::kLinear && options.observationNoise > 0) {
+    const Eigen::Index k = static_cast<Eigen::Index>(model.components());
+    const MatrixXd& cov = model.jointCovariance();
+    const VectorXd& mean = model.jointMean();
+    std::vector<Eigen::Index> idx;
+    for (int g : given) idx.push_back(k + g);
+    MatrixXd sss = cov(idx, idx);
+    VectorXd ds(static_cast<Eigen::Index>(idx.size()));
+    for (std::size_t a = 0; a < idx.size(); ++a) {
+      const double tau = options.observationNoise * impl_->allowance[given[a]];
+      sss(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a)) += tau * tau;
+      ds[static_cast<Eigen::Index>(a)] = targets[a] - mean[idx[a]];
+    }
+    const VectorXd robust = mean.head(k) + cov(Eigen::seqN(0, k), idx) * sss.ldlt().solve(ds);
+    if (robust.allFinite()) start1 = robust;
+    const double r = mahalanobis(model, start1);
+    if (options.maxMahalanobis > 0 && r > options.maxMahalanobis)
+      start1 *= options.maxMahalanobis / r;
+  }
+  auto keepStage = [&](EstimateStages stage, const Mesh& mesh) {
+    if (!options.keepStages) return;
+    auto values = impl_->measurer->measure(mesh);
+    out.stageBodies.push_back(
+        {stage, mesh, values.isOk() ? values.value() : std::vector<double>()});
+  };
+  if (options.keepStages) keepStage(EstimateStages::kLinear, model.reconstruct(weights));
 
-  if (options.stages != EstimateStages::kLinear) {
+  if (options.stages != EstimateStages::kLinear && options.pcaSolver == PcaSolver::kGaussNewton) {
+    const Clock::time_point t0 = Clock::now();
+    VectorXd w = start1;
+    bool failed = false;
+    out.pcaIterations =
+        pcaGaussNewton(*impl_, given, targets, options, options.maxMahalanobis, w, failed);
+    if (w.allFinite() && !failed) weights = w;
+    out.timings.pcaMs = msSince(t0);
+    if (!keepGoing("pca", 1)) return cancelled();
+  } else if (options.stages != EstimateStages::kLinear) {
     const Clock::time_point t0 = Clock::now();
     LBFGSpp::LBFGSParam<double> param;
     param.max_iterations = options.pcaIterations;
@@ -213,7 +373,7 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
     param.past = 2;
     param.delta = 1e-7;
     LBFGSpp::LBFGSSolver<double> solver(param);
-    PcaEnergy energy(*impl_, given, targets, options.priorWeight);
+    PcaEnergy energy(*impl_, given, targets, options.priorWeight, options.maxMahalanobis);
     double fx = 0;
     VectorXd w = weights;
     try {  // LBFGSpp reports line-search trouble by throwing; the last iterate is still usable
@@ -225,7 +385,9 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
     out.timings.pcaMs = msSince(t0);
     if (!keepGoing("pca", 1)) return cancelled();
   }
+  out.pcaMahalanobis = mahalanobis(model, weights);
   out.mesh = model.reconstruct(weights);
+  if (options.stages != EstimateStages::kLinear) keepStage(EstimateStages::kPca, out.mesh);
 
   if (options.stages == EstimateStages::kFull) {
     const Clock::time_point t0 = Clock::now();
@@ -240,15 +402,76 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
       ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
     if (options.progress) ro.cancel = [&] { return !options.progress("full", 0.5); };
     auto refined = impl_->refiner->refine(out.mesh, refineTargets, ro);
+    // Measurements that cannot all be met together (a kinked geodesic that has run out of
+    // straightening, or ANSUR's sleeve outseam shorter than the two arm segments it spans) make
+    // the constrained solve spread the misfit over their neighbours. Solve once more without the
+    // unmet geodesics (or, with none, the unmet requests) and keep whichever result meets more
+    // requests within their allowance.
+    auto withinAllowance = [&](const Refinement& r, double* misfit) {
+      int n = 0;
+      *misfit = 0;
+      for (const RefinedMeasurement& m : r.requested) {
+        const double e = std::abs(m.error) / impl_->allowance[m.measurement];
+        *misfit += e;
+        if (e <= 1) ++n;
+      }
+      return n;
+    };
+    if (options.retryWithoutUnmet && refined.isOk() &&
+        refined.value().stop != RefineStop::kCancelled && !refined.value().converged &&
+        refined.value().requested.size() > 1) {
+      // Drop the unmet geodesics (fixed vertex paths: the ones that run out of ways to change);
+      // if no geodesic is unmet, every unmet request.
+      const auto& defs = model.definitions().measurements;
+      bool geodesicUnmet = false;
+      for (const RefinedMeasurement& m : refined.value().requested)
+        if (std::abs(m.error) > impl_->allowance[m.measurement] &&
+            defs[m.measurement].kind == MeasurementKind::kGeodesic)
+          geodesicUnmet = true;
+      std::vector<RefineTarget> kept;
+      for (const RefinedMeasurement& m : refined.value().requested)
+        if (std::abs(m.error) <= impl_->allowance[m.measurement] ||
+            (geodesicUnmet && defs[m.measurement].kind != MeasurementKind::kGeodesic))
+          kept.push_back({m.measurement, m.target});
+      if (!kept.empty() && kept.size() < refined.value().requested.size()) {
+        if (options.timeBudgetMs > 0)
+          ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
+        auto second = impl_->refiner->refine(out.mesh, kept, ro);
+        if (second.isOk() && second.value().stop != RefineStop::kCancelled) {
+          // Score the retry on every request, the dropped ones included.
+          Refinement& r2 = second.value();
+          std::vector<RefinedMeasurement> all;
+          for (const RefineTarget& t : refineTargets) {
+            RefinedMeasurement m;
+            m.measurement = t.measurement;
+            m.target = t.value;
+            m.achieved = r2.values[t.measurement];
+            m.error = m.achieved - m.target;
+            all.push_back(m);
+          }
+          r2.requested = all;
+          double misfit1 = 0, misfit2 = 0;
+          const int n1 = withinAllowance(refined.value(), &misfit1);
+          const int n2 = withinAllowance(r2, &misfit2);
+          if (n2 > n1 || (n2 == n1 && misfit2 < misfit1)) {
+            r2.iterations += refined.value().iterations;
+            refined = std::move(second);
+          }
+        }
+      }
+    }
     if (refined.isOk()) {
       if (refined.value().stop == RefineStop::kCancelled) return cancelled();
       out.mesh = std::move(refined.value().mesh);
       out.refineIterations = refined.value().iterations;
+      out.refineStop = refined.value().stop;
+      out.refineDisplacement = refined.value().displacement;
     } else {
       out.warnings.push_back("stage 2 could not refine the body: " + refined.status().message());
     }
     out.timings.fullMs = msSince(t0);
     if (!keepGoing("full", 1)) return cancelled();
+    keepStage(EstimateStages::kFull, out.mesh);
   }
 
   const Clock::time_point t0 = Clock::now();

@@ -1,0 +1,392 @@
+// Estimation (bodyfit/estimate.h) against the shipped default models: the linear prediction with
+// all measurements equals the full-set regression, subsets, the two refinement stages, extreme
+// but possible requests (a plausible body and a warning per unmet measurement), impossible
+// requests (typed errors naming the field and the range), validity (finite, no new
+// self-intersections, smooth), cancellation and determinism. Tolerances only, no wall-clock
+// limits.
+#include "bodyfit/estimate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <thread>
+
+#include "io/file_io.h"
+#include "population/self_intersection.h"
+
+namespace bodyfit {
+namespace {
+
+// data/models/<sex>.bfmodel; BODYFIT_MODEL_DIR overrides (e.g. a freshly built model).
+std::string modelPath(const std::string& sex) {
+  if (const char* dir = std::getenv("BODYFIT_MODEL_DIR"))
+    return std::string(dir) + "/" + sex + ".bfmodel";
+  return std::string(BODYFIT_DATA_DIR) + "/models/" + sex + ".bfmodel";
+}
+
+struct Fixture {
+  ShapeModel model;
+  Estimator estimator;
+  population::SelfIntersectionChecker checker;
+};
+
+const Fixture& fixture(const std::string& sex) {
+  static std::map<std::string, std::unique_ptr<Fixture>> cache;
+  auto it = cache.find(sex);
+  if (it != cache.end()) return *it->second;
+  const std::string path = modelPath(sex);
+  auto bytes = io::readFile(path);
+  if (!bytes.isOk()) {
+    ADD_FAILURE() << bytes.status().toString();
+    std::abort();
+  }
+  auto model = ShapeModel::fromBytes(bytes.value().data(), bytes.value().size());
+  if (!model.isOk()) {
+    ADD_FAILURE() << path << ": " << model.status().toString();
+    std::abort();
+  }
+  auto estimator = Estimator::create(model.value());
+  auto checker = population::SelfIntersectionChecker::create(model.value().meanMesh(),
+                                                             model.value().definitions());
+  if (!estimator.isOk() || !checker.isOk()) {
+    ADD_FAILURE() << "fixture for " << path;
+    std::abort();
+  }
+  auto f = std::make_unique<Fixture>(
+      Fixture{model.value(), std::move(estimator.value()), std::move(checker.value())});
+  return *cache.emplace(sex, std::move(f)).first->second;
+}
+
+const char* const kSexes[] = {"female", "male"};
+
+// The measurements of a body of the model: weights `sd` standard deviations along component k.
+MeasurementValues bodyValues(const Fixture& f, int k = 0, double sd = 0) {
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(f.model.components()));
+  w[k] = sd * std::sqrt(f.model.variances()[k]);
+  const Mesh body = f.model.reconstruct(w);
+  Measurer measurer = Measurer::create(f.model.meanMesh(), f.model.definitions()).value();
+  const std::vector<double> v = measurer.measure(body).value();
+  const std::vector<std::string> names = f.model.measurementNames();
+  MeasurementValues out;
+  for (std::size_t i = 0; i < names.size(); ++i) out[names[i]] = v[i];
+  return out;
+}
+
+MeasurementValues subset(const MeasurementValues& all, const std::vector<std::string>& names) {
+  MeasurementValues out;
+  for (const std::string& n : names) out[n] = all.at(n);
+  return out;
+}
+
+bool finite(const Mesh& m) {
+  for (float p : m.positions)
+    if (!std::isfinite(p)) return false;
+  return true;
+}
+
+double allowance(const Fixture& f, const std::string& name) {
+  return f.model.definitions().measurements[f.model.measurementIndex(name)].allowanceMm;
+}
+
+const std::vector<std::string> kFive = {"stature", "body_mass", "chest_circumference",
+                                        "waist_circumference", "hip_circumference"};
+
+TEST(Estimate, AllGivenLinearEqualsTheFullRegression) {
+  for (const char* sex : kSexes) {
+    const Fixture& f = fixture(sex);
+    for (double sd : {0.0, 1.5, -2.0}) {
+      const MeasurementValues values = bodyValues(f, 0, sd);
+      EstimateOptions options;
+      options.stages = EstimateStages::kLinear;
+      auto e = f.estimator.estimate(values, options);
+      ASSERT_TRUE(e.isOk()) << e.status().toString();
+      Eigen::VectorXd p(static_cast<Eigen::Index>(f.model.measurementCount()));
+      const std::vector<std::string> names = f.model.measurementNames();
+      for (std::size_t i = 0; i < names.size(); ++i) p[i] = values.at(names[i]);
+      const Mesh expected = f.model.reconstruct(f.model.regress(p));
+      ASSERT_EQ(e.value().mesh.positions.size(), expected.positions.size());
+      double worst = 0;
+      for (std::size_t i = 0; i < expected.positions.size(); ++i)
+        worst = std::max(
+            worst, std::abs(double(e.value().mesh.positions[i]) - double(expected.positions[i])));
+      EXPECT_LT(worst, 1e-3) << sex << " sd " << sd << ": mm";
+      EXPECT_TRUE(e.value().predicted.empty());
+      EXPECT_EQ(e.value().requested.size(), names.size());
+      EXPECT_EQ(e.value().achieved.size(), names.size());
+    }
+  }
+}
+
+TEST(Estimate, SubsetsPredictTheRestWithShrinkingSpread) {
+  const Fixture& f = fixture("female");
+  const MeasurementValues all = bodyValues(f, 1, 1.0);
+  EstimateOptions linear;
+  linear.stages = EstimateStages::kLinear;
+  auto one = f.estimator.estimate(subset(all, {"stature"}), linear);
+  auto two = f.estimator.estimate(subset(all, {"stature", "body_mass"}), linear);
+  auto five = f.estimator.estimate(subset(all, kFive), linear);
+  ASSERT_TRUE(one.isOk() && two.isOk() && five.isOk());
+  EXPECT_EQ(one.value().predicted.size(), f.model.measurementCount() - 1);
+  EXPECT_EQ(five.value().predicted.size(), f.model.measurementCount() - 5);
+  for (const auto& [name, p] : five.value().predicted) {
+    ASSERT_TRUE(std::isfinite(p.mean) && std::isfinite(p.sd)) << name;
+    EXPECT_GT(p.sd, 0) << name;
+    // Conditioning on more measurements never widens a Gaussian's marginal.
+    EXPECT_LE(p.sd, two.value().predicted.at(name).sd * (1 + 1e-9)) << name;
+    EXPECT_LE(two.value().predicted.at(name).sd, one.value().predicted.at(name).sd * (1 + 1e-9))
+        << name;
+    // The body of the model's own measurements is predicted within a few spreads.
+    EXPECT_LT(std::abs(p.mean - all.at(name)), 4 * p.sd + 1) << name;
+  }
+  for (const std::string& name : kFive) EXPECT_EQ(five.value().predicted.count(name), 0u);
+}
+
+TEST(Estimate, StagesMeetTheGivenMeasurementsAndLeaveTheRestFree) {
+  for (const char* sex : kSexes) {
+    const Fixture& f = fixture(sex);
+    MeasurementValues values = subset(bodyValues(f, 2, 1.0), kFive);
+    values["waist_circumference"] += 40;  // off the model's own correlations
+    values["hip_circumference"] -= 20;
+    double previousWorst = std::numeric_limits<double>::infinity();
+    for (EstimateStages stages :
+         {EstimateStages::kLinear, EstimateStages::kPca, EstimateStages::kFull}) {
+      EstimateOptions options;
+      options.stages = stages;
+      auto e = f.estimator.estimate(values, options);
+      ASSERT_TRUE(e.isOk()) << e.status().toString();
+      ASSERT_TRUE(finite(e.value().mesh));
+      double worst = 0;
+      for (const auto& [name, target] : values)
+        worst =
+            std::max(worst, std::abs(e.value().achieved.at(name) - target) / allowance(f, name));
+      EXPECT_LE(worst, previousWorst * 1.05 + 0.05) << sex << " " << estimateStagesName(stages);
+      previousWorst = worst;
+      if (stages == EstimateStages::kFull) {
+        EXPECT_TRUE(e.value().converged) << sex;
+        EXPECT_LE(worst, 1.0) << sex;
+        EXPECT_TRUE(e.value().warnings.empty()) << sex << ": " << e.value().warnings.front();
+        EXPECT_GE(e.value().refineIterations, 0);
+        EXPECT_GT(e.value().timings.fullMs, 0);
+      }
+      if (stages != EstimateStages::kLinear) EXPECT_GT(e.value().pcaIterations, 0);
+    }
+  }
+}
+
+TEST(Estimate, AllMeasurementsOfAPlausibleBodyAreMetSmoothlyWithoutNewIntersections) {
+  for (const char* sex : kSexes) {
+    const Fixture& f = fixture(sex);
+    MeasurementValues values = bodyValues(f, 3, -1.0);
+    values["chest_circumference"] += 25;
+    values["thigh_circumference"] -= 10;
+    values["stature"] += 15;
+    EstimateOptions options;
+    options.keepStages = true;
+    auto e = f.estimator.estimate(values, options);
+    ASSERT_TRUE(e.isOk()) << e.status().toString();
+    const Estimate& est = e.value();
+    ASSERT_EQ(est.stageBodies.size(), 3u);
+    for (const StageBody& s : est.stageBodies) {
+      ASSERT_TRUE(finite(s.mesh));
+      ASSERT_EQ(s.values.size(), f.model.measurementCount());
+    }
+    std::size_t met = 0;
+    for (const auto& [name, target] : values)
+      if (std::abs(est.achieved.at(name) - target) <= allowance(f, name)) ++met;
+    // Every measurement at once: each kinked geodesic may fall short (docs/stage2.md), the rest
+    // are met.
+    EXPECT_GE(met, values.size() - 2) << sex;
+    EXPECT_EQ(est.warnings.size(), values.size() - met) << sex;
+    const DisplacementStats& d = est.refineDisplacement;
+    // Smooth: no point spikes (relative to the largest move; sub-millimetre moves are noise).
+    EXPECT_LE(d.maxLaplacianMm, 0.25 * d.maxMm + 0.5) << sex;
+    EXPECT_LE(d.maxEdgeDifferenceMm, 0.6 * d.maxMm + 0.5) << sex;
+    const auto before = f.checker.check(est.stageBodies.front().mesh);
+    const auto after = f.checker.check(est.mesh);
+    EXPECT_LE(after.intersecting, before.intersecting) << sex;
+    EXPECT_LE(after.armInside, before.armInside) << sex;
+    EXPECT_LE(after.midlineDepthMm, before.midlineDepthMm + 0.5) << sex;
+  }
+}
+
+// Each requested measurement further than its allowance has one warning naming it and the gap.
+void expectWarningsMatch(const Fixture& f, const Estimate& e) {
+  std::size_t unmet = 0;
+  for (const auto& [name, target] : e.requested) {
+    const double error = e.achieved.at(name) - target;
+    bool named = false;
+    for (const std::string& w : e.warnings)
+      if (w.rfind(name + " could not be met", 0) == 0) {
+        named = true;
+        char gap[32];
+        std::snprintf(gap, sizeof gap, "%.1f", std::abs(error));
+        EXPECT_NE(w.find(gap), std::string::npos) << w;
+        EXPECT_NE(w.find(error < 0 ? " less" : " more"), std::string::npos) << w;
+      }
+    if (std::abs(error) > allowance(f, name)) {
+      ++unmet;
+      EXPECT_TRUE(named) << name << " is " << error << " off without a warning";
+    } else {
+      EXPECT_FALSE(named) << name << " met but warned about";
+    }
+  }
+  EXPECT_EQ(e.converged, unmet == 0);
+}
+
+TEST(Estimate, ExtremeButPossibleRequestsGiveAPlausibleBodyAndNameWhatIsUnmet) {
+  for (const char* sex : kSexes) {
+    const Fixture& f = fixture(sex);
+    const std::vector<MeasurementValues> requests = {
+        {{"stature", 2100}},
+        {{"waist_circumference", 1600}},
+        {{"stature", 2100}, {"body_mass", 95}},
+        {{"stature", 1500}, {"waist_circumference", 1600}, {"body_mass", 150}}};
+    for (const MeasurementValues& request : requests) {
+      EstimateOptions options;
+      options.keepStages = true;
+      auto e = f.estimator.estimate(request, options);
+      ASSERT_TRUE(e.isOk()) << e.status().toString();
+      const Estimate& est = e.value();
+      ASSERT_TRUE(finite(est.mesh));
+      for (const auto& [name, v] : est.achieved) ASSERT_TRUE(std::isfinite(v)) << name;
+      for (const auto& [name, p] : est.predicted)
+        ASSERT_TRUE(std::isfinite(p.mean) && std::isfinite(p.sd) && p.sd >= 0) << name;
+      expectWarningsMatch(f, est);
+      std::string what = sex;
+      for (const auto& [n, v] : request) what += " " + n + "=" + std::to_string(v);
+      // Plausible: the requested measurements, stature and mass in their documented ranges
+      // (unrequested girths are not: on the 1.5 m, 150 kg man the neck plane reads the shoulders,
+      // docs/evaluation.md), the PCA weights within the trust region, stage 2 bounded by its
+      // own, smooth, and adding no self-intersections to the stage-1 body.
+      for (const auto& [name, v] : est.achieved) {
+        if (!request.count(name) && name != "stature" && name != "body_mass") continue;
+        const PlausibleRange r = plausibleRange(name).value();
+        EXPECT_GE(v, r.min) << what << ": " << name;
+        EXPECT_LE(v, r.max) << what << ": " << name;
+      }
+      EXPECT_LE(est.pcaMahalanobis, EstimateOptions().maxMahalanobis * 1.01) << what;
+      EXPECT_LE(est.refineDisplacement.maxMm, 100 + 1e-6);
+      EXPECT_LE(est.refineDisplacement.maxLaplacianMm, 0.25 * est.refineDisplacement.maxMm + 0.5)
+          << what;
+      const auto stage1 = f.checker.check(est.stageBodies[1].mesh);
+      const auto after = f.checker.check(est.mesh);
+      EXPECT_LE(after.intersecting, stage1.intersecting) << what;
+      EXPECT_LE(after.armInside, stage1.armInside) << what;
+    }
+  }
+}
+
+TEST(Estimate, ImpossibleRequestsAreTypedErrorsNamingTheFieldAndRange) {
+  const Fixture& f = fixture("male");
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  struct Bad {
+    MeasurementValues values;
+    ErrorCode code;
+    std::vector<std::string> inMessage;
+  };
+  const std::vector<Bad> bad = {
+      {{{"stature", -1700}}, ErrorCode::kMeasurementOutOfRange, {"stature", "[986.0, 2690.0] mm"}},
+      {{{"stature", 0}}, ErrorCode::kMeasurementOutOfRange, {"stature", "[986.0, 2690.0]"}},
+      {{{"waist_circumference", nan}},
+       ErrorCode::kMeasurementOutOfRange,
+       {"waist_circumference", "not a number", "[428.0, 1862.0]"}},
+      {{{"body_mass", inf}}, ErrorCode::kMeasurementOutOfRange, {"body_mass", "kg", "[25.0"}},
+      {{{"hip_circumference", -inf}}, ErrorCode::kMeasurementOutOfRange, {"hip_circumference"}},
+      {{{"stature", 3000}}, ErrorCode::kMeasurementOutOfRange, {"stature", "3000.0 mm"}},
+      {{{"neck_circumference", 150}}, ErrorCode::kMeasurementOutOfRange, {"neck_circumference"}},
+      {{{"stature", 1700}, {"waist", 800}},
+       ErrorCode::kInvalidArgument,
+       {"'waist'", "waist_circumference"}},
+      {{}, ErrorCode::kInvalidArgument, {"no measurements", "stature"}},
+  };
+  for (const Bad& b : bad) {
+    for (EstimateStages stages : {EstimateStages::kLinear, EstimateStages::kFull}) {
+      EstimateOptions options;
+      options.stages = stages;
+      auto e = f.estimator.estimate(b.values, options);
+      ASSERT_FALSE(e.isOk());
+      EXPECT_EQ(e.status().code(), b.code) << e.status().toString();
+      for (const std::string& s : b.inMessage)
+        EXPECT_NE(e.status().message().find(s), std::string::npos)
+            << "'" << s << "' not in: " << e.status().message();
+    }
+  }
+  // Every catalogue measurement has a documented range, and unknown names have none.
+  for (const std::string& name : f.model.measurementNames()) {
+    auto r = plausibleRange(name);
+    ASSERT_TRUE(r.isOk()) << name;
+    EXPECT_LT(r.value().min, r.value().max);
+    EXPECT_GT(r.value().min, 0);
+  }
+  EXPECT_EQ(plausibleRange("inseam").status().code(), ErrorCode::kInvalidArgument);
+  // The limits themselves are accepted, just outside them is not.
+  const PlausibleRange r = plausibleRange("stature").value();
+  EXPECT_TRUE(f.estimator.estimate({{"stature", r.max}}, {}).isOk());
+  EXPECT_EQ(f.estimator.estimate({{"stature", r.max + 0.5}}).status().code(),
+            ErrorCode::kMeasurementOutOfRange);
+  EXPECT_EQ(parseStages("quick").status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(parseStages("pca").value(), EstimateStages::kPca);
+}
+
+TEST(Estimate, CancelStopsWithCancelledAndProgressSeesEveryStage) {
+  const Fixture& f = fixture("female");
+  const MeasurementValues values = subset(bodyValues(f), kFive);
+  for (const char* stop : {"linear", "pca", "full"}) {
+    EstimateOptions options;
+    std::vector<std::string> seen;
+    options.progress = [&](const char* stage, double) {
+      seen.push_back(stage);
+      return std::string(stage) != stop;
+    };
+    auto e = f.estimator.estimate(values, options);
+    ASSERT_FALSE(e.isOk()) << stop;
+    EXPECT_EQ(e.status().code(), ErrorCode::kCancelled);
+    EXPECT_EQ(seen.back(), stop);
+  }
+  EstimateOptions options;
+  std::vector<std::string> seen;
+  options.progress = [&](const char* stage, double) {
+    if (seen.empty() || seen.back() != stage) seen.push_back(stage);
+    return true;
+  };
+  ASSERT_TRUE(f.estimator.estimate(values, options).isOk());
+  EXPECT_EQ(seen, (std::vector<std::string>{"linear", "pca", "full"}));
+}
+
+TEST(Estimate, ATinyTimeBudgetStillGivesAFiniteFlaggedBody) {
+  const Fixture& f = fixture("male");
+  MeasurementValues values = bodyValues(f, 1, -1);
+  values["waist_circumference"] += 50;
+  EstimateOptions options;
+  options.timeBudgetMs = 1e-3;
+  auto e = f.estimator.estimate(values, options);
+  ASSERT_TRUE(e.isOk()) << e.status().toString();
+  EXPECT_TRUE(finite(e.value().mesh));
+  expectWarningsMatch(f, e.value());
+}
+
+TEST(Estimate, IsDeterministicAndThreadSafe) {
+  const Fixture& f = fixture("female");
+  MeasurementValues a = bodyValues(f, 0, 1), b = bodyValues(f, 1, -1);
+  a["chest_circumference"] += 20;
+  b = subset(b, kFive);
+  auto serialA = f.estimator.estimate(a), serialB = f.estimator.estimate(b);
+  ASSERT_TRUE(serialA.isOk() && serialB.isOk());
+  Result<Estimate> threadA = Status(ErrorCode::kInvalidArgument, "not run");
+  Result<Estimate> threadB = threadA;
+  std::thread ta([&] { threadA = f.estimator.estimate(a); });
+  std::thread tb([&] { threadB = f.estimator.estimate(b); });
+  ta.join();
+  tb.join();
+  ASSERT_TRUE(threadA.isOk() && threadB.isOk());
+  EXPECT_EQ(threadA.value().mesh.positions, serialA.value().mesh.positions);
+  EXPECT_EQ(threadB.value().mesh.positions, serialB.value().mesh.positions);
+  EXPECT_EQ(threadA.value().achieved, serialA.value().achieved);
+}
+
+}  // namespace
+}  // namespace bodyfit
