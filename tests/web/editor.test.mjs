@@ -243,6 +243,14 @@ test("the URL holds the state: a copied link reopens the same body", async () =>
     assert.ok(await second.page.getByRole("radio", { name: "in · lb" }).isChecked());
     await shootPage(second.page, "editor-url-reopened");
 
+    // A link pasted into the address bar of the open page (only the fragment changes).
+    const count = reopened.estimates;
+    await second.page.evaluate(() => {
+      location.hash = "#sex=male&units=metric&m=stature:1800,chest_circumference:1000";
+    });
+    const pasted = await waitForFullBody(second.page, { after: count });
+    assert.deepEqual(pasted.result.requested, { stature: 1800, chest_circumference: 1000 });
+
     // A link with rubbish in it says what it ignored and shows the rest.
     const bad = await openPage(
       browser.context,
