@@ -62,8 +62,9 @@ struct EstimateOptions {
   // Stage 2 (see RefineOptions): outer iterations, and the paper's λ when usePaperEnergy.
   int refineIterations = 8;  // stops at tolerance; docs/stage2.md: 3 leaves 1 in 3 cases short
   bool usePaperEnergy = false;
-  // When stage 2 leaves requests unmet, solve it once more without them and keep the result
-  // that meets more requests within their allowance (the unmet ones are still reported).
+  // When stage 2 leaves requests unmet, solve it once more without the unmet geodesics (or all
+  // unmet requests) and keep that unless it meets fewer within their allowance (the unmet ones
+  // are still reported).
   bool retryWithoutUnmet = true;
   double lambda = 0.1;
   // Stop early (the result is flagged not converged) when this much time has passed (0: none).

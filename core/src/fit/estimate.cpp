@@ -405,8 +405,8 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
     // Measurements that cannot all be met together (a kinked geodesic that has run out of
     // straightening, or ANSUR's sleeve outseam shorter than the two arm segments it spans) make
     // the constrained solve spread the misfit over their neighbours. Solve once more without the
-    // unmet geodesics (or, with none, the unmet requests) and keep whichever result meets more
-    // requests within their allowance.
+    // unmet geodesics (or, with none, the unmet requests) and keep the retry unless it meets
+    // fewer requests within their allowance.
     auto withinAllowance = [&](const Refinement& r, double* misfit) {
       int n = 0;
       *misfit = 0;
@@ -453,7 +453,12 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
           double misfit1 = 0, misfit2 = 0;
           const int n1 = withinAllowance(refined.value(), &misfit1);
           const int n2 = withinAllowance(r2, &misfit2);
-          if (n2 > n1 || (n2 == n1 && misfit2 < misfit1)) {
+          // At equal counts the retry wins: the first solve's partial progress on an unmet
+          // geodesic is bought with a spike (measured: a 25 mm bump at the elbow straightening
+          // the arm path, against ≤ 2 mm without it) and meets nothing more.
+          (void)misfit1;
+          (void)misfit2;
+          if (n2 >= n1) {
             r2.iterations += refined.value().iterations;
             refined = std::move(second);
           }
