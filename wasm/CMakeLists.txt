@@ -2,13 +2,16 @@
 # workers (TOOLCHAIN.md: -sEXPORT_ES6 with a node environment is broken, so node tests pass
 # wasmBinary and run this very file).
 #
-# Exceptions: LBFGSpp (stage 1) reports line-search trouble by throwing and estimate.cpp catches
-# it, so the module needs C++ exception catching; without it a throw would unwind straight into JS
-# as a bare number. Measured on this machine (bench/wasm_bench.mjs, node 20, dev model; see
-# wasm/README.md): native wasm exception handling (-fwasm-exceptions) against emscripten's
-# JS-based catching (-fexceptions, every call that may throw goes through a JS invoke_* trampoline).
-# BODYFIT_WASM_EH picks one: wasm (default, smaller and faster), js, or none (catching disabled).
-# SIMD: -msimd128 lets LLVM auto-vectorise Eigen's loops (Chromium, Firefox, Safari 16.4+, node).
+# Exceptions: LBFGSpp (stage 1's L-BFGS solver) reports line-search trouble by throwing and
+# estimate.cpp catches it, so the module needs C++ exception catching; without it a throw would
+# unwind straight into JS as a bare number. Measured here (node 20, female model, three inputs,
+# process CPU time, medians on a shared 2-core machine): native wasm exception handling
+# (-fwasm-exceptions) 627 KB raw / 221 KB gzip, full estimates 18-22 / 26-28 / 37-38 ms (min);
+# emscripten's JS-based catching (-fexceptions: every call that may throw goes through a JS
+# invoke_* trampoline) 765 KB / 240 KB gzip (+14 KB of .mjs), 20-22 / 31 / 39-42 ms. So wasm EH
+# (Chromium 95+, Firefox 100+, Safari 15.2+, node 17+). BODYFIT_WASM_EH: wasm | js | none.
+# SIMD: -msimd128 lets LLVM auto-vectorise plain loops (Eigen 3.4 has no wasm SIMD kernels):
+# full estimates ~15-20 % faster (21-24 / 34-37 / 46-48 ms without), for +34 KB raw / +11 KB gzip.
 set(BODYFIT_WASM_EH "wasm" CACHE STRING "C++ exceptions in the wasm module: wasm | js | none")
 option(BODYFIT_WASM_SIMD "Build the wasm module with -msimd128" ON)
 # Where bodyfit_core.mjs/.wasm go: the package's dist/ (other folders for comparison builds).
