@@ -74,7 +74,7 @@ const hook = {
   firstBodyMs: null, // from navigation start to the first body on screen
   marks: {}, // first-load milestones, ms from navigation start
   timings: { linear: [], pca: [], full: [] }, // round trips in the page, ms
-  wasmTimings: { linear: [], pca: [], full: [] }, // the same estimates inside wasm, ms
+  wasmTimings: { linear: [], pca: [], full: [] }, // the same estimates in the worker (timings.total)
   estimates: 0, // bodies shown
   result: null, // the last body's { stages, requested, achieved, predicted, warnings }
   get pending() {

@@ -69,7 +69,7 @@ test("load and first body: lit, shaded, whole in frame on the floor grid, every 
       `first body ${hook.firstBodyMs.toFixed(0)} ms after navigation start ` +
         `(milestones ${JSON.stringify(marks)}); first full update ` +
         `${hook.timings.full.map((x) => x.toFixed(1)).join(", ")} ms in the page, ` +
-        `${hook.wasmTimings.full.map((x) => x.toFixed(1)).join(", ")} ms in wasm`,
+        `${hook.wasmTimings.full.map((x) => x.toFixed(1)).join(", ")} ms in the worker`,
     );
     await shootPage(page, "app-first-body");
     const px = await analysePng(

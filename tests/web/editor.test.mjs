@@ -91,7 +91,7 @@ test("dragging a slider runs linear estimates; the release runs the full one", a
     const median = (a) => [...a].sort((x, y) => x - y)[Math.floor(a.length / 2)]?.toFixed(1);
     t.diagnostic(
       `${linearRuns} linear estimates while dragging; median round trip in the page: linear ` +
-        `${median(after.timings.linear)} ms, full ${median(after.timings.full)} ms; in wasm: ` +
+        `${median(after.timings.linear)} ms, full ${median(after.timings.full)} ms; in the worker: ` +
         `linear ${median(after.wasmTimings.linear)} ms, full ${median(after.wasmTimings.full)} ms`,
     );
     assert.ok(linearRuns >= 1, "at least one linear estimate during the drag");
