@@ -17,6 +17,7 @@ add_executable(bodyfit_tests
   core/measure_test.cpp
   core/body_jacobian_test.cpp
   core/population_test.cpp
+  core/default_models_test.cpp
   core/model_test.cpp
   core/model_fuzz_corpus_test.cpp
   core/refine_test.cpp

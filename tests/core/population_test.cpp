@@ -225,12 +225,49 @@ TEST(Population, IsDeterministicAndTheFileRoundTrips) {
   EXPECT_NE(different.value().bodies[0].target, p.bodies[0].target);
 }
 
+// The first n draws are moment-matched: with nothing dropped (no check, every fit accepted), the
+// sampled targets have exactly ANSUR's mean and covariance, not merely up to sampling noise.
+TEST(Population, DrawsHaveExactlyAnsursMeanAndCovariance) {
+  PopulationOptions o = reducedOptions(60, 2);
+  o.pilot = 0;
+  o.mass = MassMode::kCalibrate;  // no pilot to calibrate the density from
+  o.maxIterations = 1;
+  o.acceptSd = 1e9;
+  o.checkIntersections = false;
+  auto built = buildPopulation(bodyBasis(), measurer(), stats("male"), o);
+  ASSERT_TRUE(built.isOk()) << built.status().toString();
+  const Population& p = built.value();
+  ASSERT_EQ(p.candidates, 60u);
+  const AnsurStats& s = stats("male");
+  const auto n = static_cast<Eigen::Index>(p.bodies.size());
+  const auto m = static_cast<Eigen::Index>(p.measurementNames.size());
+  Eigen::MatrixXd x(n, m);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < m; ++j) x(i, j) = p.bodies[i].target[j];
+  const Eigen::RowVectorXd mean = x.colwise().mean();
+  const Eigen::MatrixXd centred = x.rowwise() - mean;
+  const Eigen::MatrixXd cov = centred.transpose() * centred / static_cast<double>(n - 1);
+  for (Eigen::Index a = 0; a < m; ++a) {
+    const int sa = s.indexOf(p.measurementNames[a]);
+    EXPECT_NEAR(mean[a], s.mean[sa], 0.005) << p.measurementNames[a];  // targets: 0.01 rounding
+    for (Eigen::Index b = 0; b < m; ++b) {
+      const int sb = s.indexOf(p.measurementNames[b]);
+      EXPECT_NEAR(cov(a, b), s.covariance(sa, sb), 0.01 * s.sd[sa] * s.sd[sb] + 0.01)
+          << p.measurementNames[a] << " / " << p.measurementNames[b];
+    }
+  }
+}
+
 TEST(Population, BadOptionsAreInvalidArgument) {
   PopulationOptions o = reducedOptions(0, 1);
   EXPECT_EQ(buildPopulation(bodyBasis(), measurer(), stats("male"), o).status().code(),
             ErrorCode::kInvalidArgument);
   o = reducedOptions(2, 1);
   o.unfitted = {"no_such_measurement"};
+  EXPECT_EQ(buildPopulation(bodyBasis(), measurer(), stats("male"), o).status().code(),
+            ErrorCode::kInvalidArgument);
+  o = reducedOptions(2, 1);
+  o.redraws = 4;
   EXPECT_EQ(buildPopulation(bodyBasis(), measurer(), stats("male"), o).status().code(),
             ErrorCode::kInvalidArgument);
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 
 namespace bodyfit::cli {
@@ -50,6 +51,38 @@ Result<SliderValues> parseSliderList(const std::string& text) {
     values[item.substr(0, eq)] = v;
   }
   return values;
+}
+
+Result<long long> integerOption(const Args& args, const std::string& name, long long fallback,
+                                long long min) {
+  if (!args.has(name)) return fallback;
+  const std::string text = args.get(name);
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || *end != 0 || errno == ERANGE || v < min)
+    return Status(ErrorCode::kInvalidArgument, "--" + name + " must be an integer ≥ " +
+                                                   std::to_string(min) + ", got '" + text + "'");
+  return v;
+}
+
+Result<double> numberOption(const Args& args, const std::string& name, double fallback) {
+  if (!args.has(name)) return fallback;
+  const std::string text = args.get(name);
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != 0 || !std::isfinite(v))
+    return Status(ErrorCode::kInvalidArgument,
+                  "--" + name + " must be a finite number, got '" + text + "'");
+  return v;
+}
+
+const char* toolVersion() {
+#ifdef BODYFIT_VERSION
+  return BODYFIT_VERSION;
+#else
+  return "unknown";
+#endif
 }
 
 }  // namespace bodyfit::cli

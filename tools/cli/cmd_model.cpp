@@ -17,32 +17,7 @@ using nlohmann::ordered_json;
 
 namespace {
 
-#ifdef BODYFIT_VERSION
-constexpr const char* kToolVersion = BODYFIT_VERSION;
-#else
-constexpr const char* kToolVersion = "unknown";
-#endif
-
 Status invalid(const std::string& what) { return Status(ErrorCode::kInvalidArgument, what); }
-
-// "--name N" as an integer / a number, or the fallback when absent.
-Result<long> intOption(const Args& args, const std::string& name, long fallback) {
-  if (!args.has(name)) return fallback;
-  const std::string text = args.get(name);
-  char* end = nullptr;
-  const long value = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0')
-    return invalid("--" + name + " '" + text + "' is not an integer");
-  return value;
-}
-Result<double> numberOption(const Args& args, const std::string& name, double fallback) {
-  if (!args.has(name)) return fallback;
-  const std::string text = args.get(name);
-  char* end = nullptr;
-  const double value = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0') return invalid("--" + name + " '" + text + "' is not a number");
-  return value;
-}
 
 std::string topologyText(const Mesh& mesh) {
   return std::to_string(mesh.vertexCount()) + " vertices and " +
@@ -73,9 +48,9 @@ int runTrain(const Args& args) {
   if (!args.has("meshes") || !args.has("out"))
     return fail(args.command, invalid("usage: bodyfit train --meshes DIR --out model.bin"));
   TrainOptions options;
-  auto components = intOption(args, "components", 0);
-  auto maxComponents = intOption(args, "max-components", options.maxComponents);
-  auto seed = intOption(args, "seed", static_cast<long>(options.seed));
+  auto components = integerOption(args, "components", 0);
+  auto maxComponents = integerOption(args, "max-components", options.maxComponents);
+  auto seed = integerOption(args, "seed", static_cast<long>(options.seed));
   auto testFraction = numberOption(args, "test-fraction", options.testFraction);
   auto density = numberOption(args, "density", 0);
   for (const Status* s : {&components.status(), &maxComponents.status(), &seed.status(),
@@ -140,7 +115,7 @@ int runTrain(const Args& args) {
       return fail(args.command, invalid(args.get("provenance") + " is not a JSON object"));
   }
   provenance["tool"] = "bodyfit train";
-  provenance["tool_version"] = kToolVersion;
+  provenance["tool_version"] = toolVersion();
   provenance["meshes"] = {
       {"folder", fs::path(args.get("meshes")).lexically_normal().filename().string()},
       {"files", bodies.size()},

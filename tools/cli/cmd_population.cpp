@@ -9,32 +9,6 @@
 #include "population/population.h"
 
 namespace bodyfit::cli {
-namespace {
-
-// A non-negative integer option, or InvalidArgument naming it.
-Result<long long> integerOption(const Args& args, const std::string& name, long long fallback) {
-  if (!args.has(name)) return fallback;
-  const std::string text = args.get(name);
-  char* end = nullptr;
-  const long long v = std::strtoll(text.c_str(), &end, 10);
-  if (text.empty() || *end != 0 || v < 0)
-    return Status(ErrorCode::kInvalidArgument,
-                  "--" + name + " must be a non-negative integer, got '" + text + "'");
-  return v;
-}
-
-Result<double> numberOption(const Args& args, const std::string& name, double fallback) {
-  if (!args.has(name)) return fallback;
-  const std::string text = args.get(name);
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != 0)
-    return Status(ErrorCode::kInvalidArgument,
-                  "--" + name + " must be a number, got '" + text + "'");
-  return v;
-}
-
-}  // namespace
 
 int runPopulation(const Args& args) {
   using namespace bodyfit::population;
@@ -49,6 +23,7 @@ int runPopulation(const Args& args) {
   auto threads = integerOption(args, "threads", options.threads);
   auto pilot = integerOption(args, "pilot", static_cast<long long>(options.pilot));
   auto restarts = integerOption(args, "restarts", options.restarts);
+  auto redraws = integerOption(args, "redraws", options.redraws);
   auto iterations = integerOption(args, "max-iterations", options.maxIterations);
   auto check = integerOption(args, "check-intersections", options.checkIntersections ? 1 : 0);
   auto dropFlipped = integerOption(args, "drop-flipped", options.dropFlipped ? 1 : 0);
@@ -56,15 +31,17 @@ int runPopulation(const Args& args) {
   auto accept = numberOption(args, "accept", options.acceptSd);
   auto contact = numberOption(args, "contact-depth", options.contactDepthMm);
   auto tighter = numberOption(args, "tighter-retry", options.tighterRetry);
-  for (const Status* s : {&n.status(), &seed.status(), &threads.status(), &pilot.status(),
-                          &restarts.status(), &iterations.status(), &check.status(),
-                          &prior.status(), &accept.status(), &dropFlipped.status()})
+  for (const Status* s :
+       {&n.status(), &seed.status(), &threads.status(), &pilot.status(), &restarts.status(),
+        &redraws.status(), &iterations.status(), &check.status(), &prior.status(), &accept.status(),
+        &dropFlipped.status()})
     if (!s->isOk()) return fail(args.command, *s);
   options.n = static_cast<std::size_t>(n.value());
   options.seed = static_cast<uint64_t>(seed.value());
   options.threads = static_cast<int>(threads.value());
   options.pilot = static_cast<std::size_t>(pilot.value());
   options.restarts = static_cast<int>(restarts.value());
+  options.redraws = static_cast<int>(redraws.value());
   options.maxIterations = static_cast<int>(iterations.value());
   options.checkIntersections = check.value() != 0;
   options.dropFlipped = dropFlipped.value() != 0;
@@ -164,6 +141,8 @@ int runPopulation(const Args& args) {
       depths.empty() ? 0.0 : depths[depths.size() / 2], depths.empty() ? 0.0 : depths.back(),
       options.contactDepthMm, p.armInsideBodies, p.flippedBodies,
       options.dropFlipped ? "dropped" : "counted, not dropped", p.keptWithFlips);
+  std::printf("kept bodies that replace a dropped draw (up to %d redraws near it): %zu\n",
+              options.redraws, p.keptRedraws);
   std::printf("retried within tighter bounds (x%.2g) after a self-intersection: %zu, kept %zu\n",
               options.tighterRetry, p.tightened, p.keptTightened);
   if (!p.failedResidualsSd.empty()) {

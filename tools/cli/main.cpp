@@ -39,9 +39,11 @@ commands:
         the estimation report, PREFIX.md and PREFIX.json: held-out population bodies (the
         model's test split from its population file, or rebuilt from its provenance; or fresh
         bodies), ANSUR II subjects, few inputs against a least-squares floor, time per stage
-  build-models [--n N] [--seed S] [--threads T] [--out-dir data/models] [--report FILE]
+  build-models [--n N] [--seed S] [--threads T] [--pilot P] [--out-dir data/models]
+        [--report FILE]
         rebuild the default models: per sex an ANSUR II-matched population and the shape model
-        trained on it (data/models/female.bfmodel, male.bfmodel)
+        trained on it (data/models/female.bfmodel, male.bfmodel, and each population's slider
+        values, female-population.json, male-population.json)
   find-landmarks [--package DIR] [--basis BASIS] [--out FILE]
         find the landmarks on the template by their rules and write the measurement definitions
         (default data/measurements.json, committed)
@@ -58,7 +60,8 @@ commands:
         explained_variance, measurements, population {names, mean, covariance}, provenance
   population --sex female|male --out FILE [--n N] [--seed S] [--threads T]
         [--ansur-stats FILE] [--solver lm|lbfgsb] [--mass fit|calibrate] [--pilot P]
-        [--prior W] [--accept SD] [--restarts R] [--max-iterations I] [--check-intersections 0|1]
+        [--prior W] [--accept SD] [--restarts R] [--redraws R] [--max-iterations I]
+        [--check-intersections 0|1]
         [--unfitted NAME,...|none] [--extra-sliders NAME,...] [--bounds NAME=LO:HI,...]
         [--contact-depth MM] [--drop-flipped 0|1] [--tighter-retry F]
         fit N MakeHuman bodies to measurement vectors drawn from ANSUR II (default N 2000,

@@ -30,8 +30,14 @@ constexpr const char* kModelingFile = "src/json/modifiers/modeling_modifiers.jso
 constexpr const char* kMeasureFile = "src/json/modifiers/measurement_modifiers.json";
 
 // Modifier groups that shape the body (MAKEHUMAN.md); the rest are face and expression.
-const std::set<std::string> kBodyGroups = {"measure", "torso", "hip",      "stomach", "buttocks",
-                                           "pelvis",  "legs",  "armslegs", "neck",    "breast"};
+const std::set<std::string> kBodyGroups = {"measure",  "torso",  "hip",  "stomach",
+                                           "buttocks", "pelvis", "legs", "armslegs",
+                                           "neck",     "breast", "head"};
+// Of the head group only the overall size and fat: ANSUR's head circumference varies by 19 mm (1
+// SD) between people of the same stature, and no other slider reaches the head but the macros.
+// Face shapes (oval, square ...) and translations are not body measurements.
+const std::set<std::string> kHeadTargets = {"head-scale-depth", "head-scale-horiz",
+                                            "head-scale-vert", "head"};
 
 Status formatError(const fs::path& file, const std::string& what) {
   return Status(ErrorCode::kModelFormat, file.string() + ": " + what);
@@ -142,6 +148,7 @@ Result<std::vector<SimpleModifier>> readModifiers(const fs::path& modeling,
           continue;
         SimpleModifier mod{"", group, m["target"].get<std::string>(), m["min"].get<std::string>(),
                            m["max"].get<std::string>()};
+        if (group == "head" && !kHeadTargets.count(mod.target)) continue;
         const std::string& t = mod.target;
         mod.slider = (t.rfind("l-", 0) == 0 || t.rfind("r-", 0) == 0) ? t.substr(2) : t;
         mods.push_back(mod);

@@ -78,6 +78,12 @@ class Rng {
 };
 
 constexpr uint64_t kPopulationStream = 1, kPilotStream = 2;
+// Redraw r of a dropped candidate uses stream + r × this (streams stay disjoint).
+constexpr uint64_t kRedrawStreamStep = 16;
+// Redraw r moves the dropped draw z to √(1 − α²)·z + α·ξ with ξ ~ N(0, I): the marginal stays
+// the ANSUR normal, but the replacement lands near the body it replaces, so dropping does not
+// empty that part of the distribution.
+constexpr double kRedrawAlpha[] = {0.35, 0.6, 0.85};
 constexpr double kAgeSliderMin = 0.5, kAgeSliderMax = 0.85;
 // The subject's age is drawn with its measurements, so the age slider is held near it (an age
 // slider free like the others drifted to the 0.85 bound, 70 years, in half the male fits: it was
@@ -432,6 +438,28 @@ void parallelFor(std::size_t begin, std::size_t end, int threads,
   for (std::thread& t : pool) t.join();
 }
 
+// The standard-normal draws of candidates 0..count−1 of a stream (each from its own seed, as
+// runCandidate draws them), moment-matched: centred and whitened so their sample mean is exactly
+// 0 and their sample covariance exactly I. The population then has ANSUR's mean and covariance
+// up to what fitting and dropping change, not up to sampling noise (measured: without this the
+// first 2000 draws were 0.10–0.14 SD off in mean). Too few rows to whiten: centred only.
+MatrixXd momentMatchedDraws(uint64_t seed, const std::string& sex, uint64_t stream,
+                            std::size_t count, Eigen::Index dims) {
+  MatrixXd z(static_cast<Eigen::Index>(count), dims);
+  for (std::size_t i = 0; i < count; ++i) {
+    Rng rng(candidateSeed(seed, sex, stream, i));
+    for (Eigen::Index a = 0; a < dims; ++a) z(static_cast<Eigen::Index>(i), a) = rng.normal();
+  }
+  if (count < 2) return z;
+  z.rowwise() -= z.colwise().mean();
+  if (static_cast<Eigen::Index>(count) <= 2 * dims) return z;
+  const MatrixXd s = z.transpose() * z / static_cast<double>(count - 1);
+  const Eigen::LLT<MatrixXd> llt(s);
+  if (llt.info() != Eigen::Success) return z;
+  // z·L⁻ᵀ has covariance L⁻¹ S L⁻ᵀ = I.
+  return llt.matrixL().solve(z.transpose()).transpose();
+}
+
 struct Candidate {
   PopulationBody body;
   VectorXd features;    // standardised draw (measurements, age) and 1
@@ -540,6 +568,8 @@ std::vector<SliderSpec> freeSliders(const std::string& sex) {
         "hip-scale-vert", "neck-scale-vert", "hip-trans-down-up", "torso-muscle-dorsi",
         "torso-muscle-pectoral", "upperarm-shoulder-muscle"})
     s.push_back({m, -1, std::string(m) == "torso-muscle-dorsi" ? 0.5 : 1.0, 0});
+  // The head's size and fat ("head" is MakeHuman's head-skinny|fat): head circumference.
+  for (const char* m : {"head-scale-horiz", "head-scale-depth", "head"}) s.push_back({m, -1, 1, 0});
   return s;
 }
 
@@ -559,10 +589,11 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
                                    const AnsurStats& stats, const PopulationOptions& options) {
   const auto tStart = Clock::now();
   if (options.n == 0 || options.threads < 1 || !(options.priorWeight >= 0) ||
-      !(options.acceptSd > 0) || options.restarts < 0 || options.maxIterations < 1)
+      !(options.acceptSd > 0) || options.restarts < 0 || options.maxIterations < 1 ||
+      options.redraws < 0 || options.redraws > static_cast<int>(std::size(kRedrawAlpha)))
     return Status(ErrorCode::kInvalidArgument,
                   "population: n, threads and maxIterations must be ≥ 1, restarts ≥ 0, "
-                  "priorWeight ≥ 0, acceptSd > 0");
+                  "redraws in [0, 3], priorWeight ≥ 0, acceptSd > 0");
   BODYFIT_ASSIGN_OR_RETURN(BodyJacobian jac, BodyJacobian::create(basis));
   BODYFIT_ASSIGN_OR_RETURN(
       SelfIntersectionChecker checker,
@@ -678,15 +709,32 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     return t;
   };
 
+  const MatrixXd pilotDraws =
+      momentMatchedDraws(options.seed, stats.sex, kPilotStream, options.pilot, dims);
+  const MatrixXd populationDraws =
+      momentMatchedDraws(options.seed, stats.sex, kPopulationStream, options.n, dims);
   // One candidate: draw, fit, rebuild from rounded sliders, measure, check.
-  auto runCandidate = [&](uint64_t stream, std::size_t index, const Targets& targets, bool withMass,
-                          double density) {
+  auto runCandidate = [&](uint64_t stream, std::size_t index, int redraw, const Targets& targets,
+                          bool withMass, double density) {
     Candidate c;
     c.body.index = static_cast<uint32_t>(index);
+    c.body.redraw = redraw;
     c.body.seed = candidateSeed(options.seed, stats.sex, stream, index);
     Rng rng(c.body.seed);
     VectorXd z(dims);
     for (Eigen::Index a = 0; a < dims; ++a) z[a] = rng.normal();
+    const MatrixXd& matched = stream == kPilotStream ? pilotDraws : populationDraws;
+    if (static_cast<Eigen::Index>(index) < matched.rows())
+      z = matched.row(static_cast<Eigen::Index>(index)).transpose();
+    if (redraw > 0) {
+      const double alpha = kRedrawAlpha[redraw - 1];
+      c.body.seed =
+          candidateSeed(options.seed, stats.sex,
+                        stream + kRedrawStreamStep * static_cast<uint64_t>(redraw), index);
+      rng = Rng(c.body.seed);
+      for (Eigen::Index a = 0; a < dims; ++a)
+        z[a] = std::sqrt(1 - alpha * alpha) * z[a] + alpha * rng.normal();
+    }
     const VectorXd x = mu + L * z;
     c.body.target.assign(x.data(), x.data() + dims - 1);
     for (double& v : c.body.target) v = roundTo(v, 0.01);
@@ -757,18 +805,27 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
 
   std::mutex progressMutex;
   std::size_t done = 0, total = 0;
+  // Candidates begin..end, each followed by up to `redraws` replacements while it is dropped;
+  // returned in (index, redraw) order.
   auto runBatch = [&](uint64_t stream, std::size_t begin, std::size_t end, const Targets& targets,
-                      bool withMass, double density) {
-    std::vector<Candidate> out(end - begin);
+                      bool withMass, double density, int redraws) {
+    std::vector<std::vector<Candidate>> out(end - begin);
     total += end - begin;
     parallelFor(begin, end, options.threads, [&](std::size_t i) {
-      out[i - begin] = runCandidate(stream, i, targets, withMass, density);
+      for (int r = 0; r <= redraws; ++r) {
+        out[i - begin].push_back(runCandidate(stream, i, r, targets, withMass, density));
+        const Candidate& c = out[i - begin].back();
+        if (c.fitted && !c.intersects) break;
+      }
       if (options.progress) {
         std::lock_guard<std::mutex> lock(progressMutex);
         options.progress(++done, total);
       }
     });
-    return out;
+    std::vector<Candidate> flat;
+    for (std::vector<Candidate>& attempts : out)
+      for (Candidate& c : attempts) flat.push_back(std::move(c));
+    return flat;
   };
 
   // Density: ρ = Σ V m / Σ V² over shape-only fits (pilot, or the population itself).
@@ -805,7 +862,7 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
   std::vector<Candidate> pilot;
   std::vector<const Candidate*> pilotOk;
   if (options.pilot > 0) {
-    pilot = runBatch(kPilotStream, 0, options.pilot, shapeTargets, false, massDefinitionDensity);
+    pilot = runBatch(kPilotStream, 0, options.pilot, shapeTargets, false, massDefinitionDensity, 0);
     for (const Candidate& c : pilot)
       if (c.fitted && !c.intersects) pilotOk.push_back(&c);
   }
@@ -834,9 +891,8 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
 
   // Candidates until n are kept; each batch sized by the failure rate so far.
   std::vector<Candidate> all;
-  std::size_t kept = 0;
+  std::size_t kept = 0, begin = 0;
   while (kept < options.n) {
-    const std::size_t begin = all.size();
     if (begin >= 3 * options.n)
       return Status(ErrorCode::kOptimizationFailed, "population: only " + std::to_string(kept) +
                                                         " of " + std::to_string(begin) +
@@ -849,8 +905,9 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
         begin == 0 ? options.n
                    : std::max<std::size_t>(static_cast<std::size_t>(want / rate * 1.1) + 1,
                                            static_cast<std::size_t>(2 * options.threads)));
-    std::vector<Candidate> more =
-        runBatch(kPopulationStream, begin, begin + batch, targets, withMass, density);
+    std::vector<Candidate> more = runBatch(kPopulationStream, begin, begin + batch, targets,
+                                           withMass, density, options.redraws);
+    begin += batch;
     for (Candidate& c : more) {
       kept += c.fitted && !c.intersects;
       all.push_back(std::move(c));
@@ -882,6 +939,7 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     }
     pop.keptWithFlips += c.report.flipped > 0;
     pop.keptTightened += c.body.fit.tightened;
+    pop.keptRedraws += c.body.redraw > 0;
     pop.bodies.push_back(c.body);
   }
   if (!withMass) {
@@ -950,6 +1008,7 @@ std::string toJson(const Population& p) {
     std::snprintf(id, sizeof id, "%s-%05u", p.sex.c_str(), b.index);
     j["id"] = id;
     j["seed"] = b.seed;
+    j["redraw"] = b.redraw;
     j["age"] = b.ageYears;
     j["sliders"] = b.sliders;
     j["target"] = b.target;

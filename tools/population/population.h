@@ -14,11 +14,12 @@
 // until N bodies are kept, and each candidate depends only on (seed, sex, its index), so the
 // result does not depend on the thread count.
 //
-// Left out of the fit by default (PopulationOptions::unfitted), measured: head_circumference (no
-// slider acts on the head but the macros: the default woman is −2.6 SD, and fitting it pulled
-// stature, cervicale and crotch heights 0.5 SD off) and arm_length (the surface path acromion →
-// radiale → stylion is 19 mm longer than the two straight segments on the default body, ANSUR's
-// sleeve outseam 9 mm shorter than its two segment lengths: the three cannot all be met).
+// Head circumference is fitted with MakeHuman's head scale and fat sliders (without them only the
+// macros reach the head: the default woman is −2.6 SD, and the population was −1.5 SD).
+// Left out of the fit by default (PopulationOptions::unfitted), measured: arm_length (the surface
+// path acromion → radiale → stylion is 19 mm longer than the two straight segments on the default
+// body, ANSUR's sleeve outseam 9 mm shorter than its two segment lengths: the three cannot all be
+// met, so the population's arm_length is what the fitted segments give).
 //
 // Body mass (deliverable 3): a pilot of candidates is fitted to every measurement except
 // body_mass (volume is shape); the density minimising Σ (ρ·V_i − mass_i)² over the pilot is
@@ -69,7 +70,10 @@ struct PopulationOptions {
   double priorWeight = 0.02;  // w: pull of each slider towards θ0 (in SD per slider unit)
   double acceptSd = 0.05;     // a fit is accepted when max |residual| < this (SD units)
   int restarts = 3;           // extra starts for a fit that is not accepted
-  int maxIterations = 60;     // solver iterations per start
+  // A dropped candidate (failed fit or self-intersecting) is replaced by up to this many redraws
+  // near it (population.cpp kRedrawAlpha), so dropping does not bias the population's tails.
+  int redraws = 3;
+  int maxIterations = 60;  // solver iterations per start
   bool checkIntersections = true;
   // Drop bodies with flipped triangles too (normal > 90° from the template's). Off by default:
   // measured, they sit in deep creases (under the bust, under the belly, behind the armpit) of
@@ -85,7 +89,7 @@ struct PopulationOptions {
   // only turned drops into failed fits.
   double tighterRetry = 0;
   // Measurements drawn and reported but left out of the fit (and of its acceptance test).
-  std::vector<std::string> unfitted = {"head_circumference", "arm_length"};
+  std::vector<std::string> unfitted = {"arm_length"};
   // Sliders fitted besides freeSliders(sex), bounded to [−1, 1] (modifiers).
   std::vector<std::string> extraSliders;
   // Bounds replacing freeSliders()' for the named sliders: name → (lo, hi).
@@ -117,6 +121,7 @@ struct FitStats {
 
 struct PopulationBody {
   uint32_t index = 0;  // candidate index
+  int redraw = 0;      // 0: the candidate's own draw; r: its r-th replacement
   uint64_t seed = 0;   // the candidate's own seed (draw and restarts)
   double ageYears = 0;
   std::vector<double> sliders;   // free slider values, freeSliders() order
@@ -147,6 +152,7 @@ struct Population {
   // dropped or not; and kept bodies with flipped triangles (PopulationOptions::dropFlipped).
   std::size_t flippedBodies = 0, midlineBodies = 0, armInsideBodies = 0, intersectingBodies = 0;
   std::size_t keptWithFlips = 0;
+  std::size_t keptRedraws = 0;                   // kept bodies that replace a dropped draw
   std::size_t tightened = 0, keptTightened = 0;  // retried within tighter bounds; kept of those
   std::size_t sameSideBodies = 0;                // with same-side triangle pairs (dropped)
   std::size_t cleftOnlyBodies = 0;      // with crossing pairs in the natal cleft only (kept)
