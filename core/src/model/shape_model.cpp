@@ -144,7 +144,26 @@ Mesh ShapeModel::meanMesh() const {
 Mesh ShapeModel::reconstruct(const Eigen::VectorXd& weights) const {
   assert(weights.size() == static_cast<Eigen::Index>(components()));
   const Eigen::Index k = std::min<Eigen::Index>(weights.size(), parts_.basis.cols());
-  const Eigen::VectorXd x = parts_.mean + parts_.basis.leftCols(k) * weights.head(k);
+  // Four columns per pass over x: Eigen's matrix-vector product has no wasm SIMD kernel and ran
+  // 1.49 ms against this loop's 0.71 ms in wasm (LLVM vectorises it with -msimd128); natively the
+  // two are equal.
+  Eigen::VectorXd x = parts_.mean;
+  const Eigen::Index n = x.size();
+  double* xp = x.data();
+  Eigen::Index c = 0;
+  for (; c + 3 < k; c += 4) {
+    const double* a0 = parts_.basis.col(c).data();
+    const double* a1 = parts_.basis.col(c + 1).data();
+    const double* a2 = parts_.basis.col(c + 2).data();
+    const double* a3 = parts_.basis.col(c + 3).data();
+    const double w0 = weights[c], w1 = weights[c + 1], w2 = weights[c + 2], w3 = weights[c + 3];
+    for (Eigen::Index i = 0; i < n; ++i) xp[i] += a0[i] * w0 + a1[i] * w1 + a2[i] * w2 + a3[i] * w3;
+  }
+  for (; c < k; ++c) {
+    const double* a = parts_.basis.col(c).data();
+    const double w = weights[c];
+    for (Eigen::Index i = 0; i < n; ++i) xp[i] += a[i] * w;
+  }
   Mesh mesh;
   mesh.positions.resize(static_cast<std::size_t>(x.size()));
   for (Eigen::Index i = 0; i < x.size(); ++i)
