@@ -1,5 +1,6 @@
 // `bodyfit eval`: the estimation report (tools/eval/eval.h) for one or more models, as Markdown
 // and JSON.
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -70,6 +71,28 @@ int runEval(const Args& args) {
                "--held-out must be auto, file, rebuild, fresh or none, not '" + heldOut + "'"));
   }
   options.checkIntersections = args.get("check-intersections", "1") != "0";
+  // Estimation options, for measuring alternatives (docs/evaluation.md).
+  for (const auto& [name, target] : std::vector<std::pair<const char*, double*>>{
+           {"prior-weight", &options.estimate.priorWeight},
+           {"observation-noise", &options.estimate.observationNoise},
+           {"max-mahalanobis", &options.estimate.maxMahalanobis}}) {
+    if (!args.has(name)) continue;
+    char* end = nullptr;
+    const std::string text = args.get(name);
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !(v >= 0) || !std::isfinite(v))
+      return fail(args.command,
+                  Status(ErrorCode::kInvalidArgument,
+                         std::string("--") + name + " must be a number ≥ 0, not '" + text + "'"));
+    *target = v;
+  }
+  if (args.has("pca-solver")) {
+    const std::string solver = args.get("pca-solver");
+    if (solver != "gn" && solver != "lbfgs")
+      return fail(args.command, Status(ErrorCode::kInvalidArgument,
+                                       "--pca-solver must be gn or lbfgs, not '" + solver + "'"));
+    options.estimate.pcaSolver = solver == "lbfgs" ? PcaSolver::kLbfgs : PcaSolver::kGaussNewton;
+  }
 
   std::vector<std::string> paths;
   {

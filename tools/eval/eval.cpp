@@ -91,10 +91,10 @@ bool allFinite(const Mesh& m) {
 
 std::vector<CaseResult> runCases(const Estimator& estimator,
                                  const population::SelfIntersectionChecker* checker,
-                                 const std::vector<Case>& cases, EstimateStages stages,
-                                 int threads) {
+                                 const std::vector<Case>& cases, EstimateStages stages, int threads,
+                                 const EstimateOptions& base) {
   std::vector<CaseResult> out(cases.size());
-  EstimateOptions options;
+  EstimateOptions options = base;
   options.stages = stages;
   options.keepStages = true;
   parallelFor(cases.size(), threads, [&](std::size_t i) {
@@ -785,7 +785,7 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
         cases.push_back({held.ids[b], valuesOf(truth[b], subset), truth[b], &held.bodies[b]});
       const std::vector<CaseResult> results =
           runCases(estimator, subset.empty() ? checker.get() : nullptr, cases,
-                   EstimateStages::kFull, options.threads);
+                   EstimateStages::kFull, options.threads, options.estimate);
       double worst = 0;
       const std::vector<double> ve = vertexErrors(results, &worst);
       ordered_json vej = ordered_json::object();
@@ -830,8 +830,8 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
     for (std::size_t c = 0; c < subjects.eval.size(); ++c)
       cases.push_back({"ansur-" + std::to_string(subjects.evalRows[c]),
                        valuesOf(subjects.eval[c], {}), subjects.eval[c], nullptr});
-    const std::vector<CaseResult> results =
-        runCases(estimator, checker.get(), cases, EstimateStages::kFull, options.threads);
+    const std::vector<CaseResult> results = runCases(
+        estimator, checker.get(), cases, EstimateStages::kFull, options.threads, options.estimate);
     const Fidelity f = fidelity(model, cases, results);
     std::string vmd;
     j["ansur"] = {{"subjects", cases.size()},
@@ -861,8 +861,8 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
     for (std::size_t c = 0; c < subjects.eval.size(); ++c)
       cases.push_back({"ansur-" + std::to_string(subjects.evalRows[c]),
                        valuesOf(subjects.eval[c], subset), subjects.eval[c], nullptr});
-    const std::vector<CaseResult> results =
-        runCases(estimator, nullptr, cases, EstimateStages::kFull, options.threads);
+    const std::vector<CaseResult> results = runCases(
+        estimator, nullptr, cases, EstimateStages::kFull, options.threads, options.estimate);
     std::string fmd;
     double ratio = kNaN;
     j["few_inputs"].push_back(fewInputs(model, subset, subjects, results, &fmd, &ratio));
@@ -876,7 +876,7 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
                                                 static_cast<std::size_t>(options.timingSubjects));
     std::vector<double> lin, pca, full, meas, total;
     for (std::size_t c = 0; c < n; ++c) {
-      auto e = estimator.estimate(valuesOf(subjects.eval[c], {}));
+      auto e = estimator.estimate(valuesOf(subjects.eval[c], {}), options.estimate);
       if (!e.isOk()) continue;
       const StageTiming& t = e.value().timings;
       lin.push_back(t.linearMs);
@@ -886,7 +886,7 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
       total.push_back(t.linearMs + t.pcaMs + t.fullMs + t.measureMs);
     }
     std::vector<double> linOnly;
-    EstimateOptions lo;
+    EstimateOptions lo = options.estimate;
     lo.stages = EstimateStages::kLinear;
     for (std::size_t c = 0; c < n; ++c) {
       auto e = estimator.estimate(valuesOf(subjects.eval[c], kFewFive), lo);
@@ -923,11 +923,15 @@ Result<EvalReport> evaluate(const std::vector<ModelInput>& models, const EvalOpt
                   "eval needs at least one model, ansurSubjects ≥ 1 and threads ≥ 1");
   ordered_json j;
   j["tool"] = "bodyfit eval";
-  j["estimate_defaults"] = {{"stages", "full"},
-                            {"pca_iterations", EstimateOptions().pcaIterations},
-                            {"prior_weight", EstimateOptions().priorWeight},
-                            {"refine_iterations", EstimateOptions().refineIterations},
-                            {"refine_method", "constrained Gauss-Newton"}};
+  j["estimate_defaults"] = {
+      {"stages", "full"},
+      {"pca_iterations", options.estimate.pcaIterations},
+      {"prior_weight", options.estimate.priorWeight},
+      {"refine_iterations", options.estimate.refineIterations},
+      {"observation_noise", options.estimate.observationNoise},
+      {"max_mahalanobis", options.estimate.maxMahalanobis},
+      {"pca_solver", options.estimate.pcaSolver == PcaSolver::kLbfgs ? "L-BFGS" : "Gauss-Newton"},
+      {"refine_method", "constrained Gauss-Newton"}};
   std::string body;
   std::vector<ModelSummary> summaries;
   for (const ModelInput& m : models) {
@@ -943,9 +947,9 @@ Result<EvalReport> evaluate(const std::vector<ModelInput>& models, const EvalOpt
      << "Method: ../shared/docs/METHOD.md §5, issue 5. Errors are |achieved − requested|, "
      << "achieved measured on the output mesh with the same engine; vertex errors are mean "
      << "per-vertex distances to the true body. Defaults: stages full, stage 1 "
-     << EstimateOptions().pcaIterations << " L-BFGS iterations with prior weight "
-     << EstimateOptions().priorWeight << ", stage 2 constrained Gauss–Newton, ≤ "
-     << EstimateOptions().refineIterations << " outer iterations.\n\n"
+     << options.estimate.pcaIterations << " L-BFGS iterations with prior weight "
+     << options.estimate.priorWeight << ", stage 2 constrained Gauss–Newton, ≤ "
+     << options.estimate.refineIterations << " outer iterations.\n\n"
      << "## Headline\n\n"
      << "| model | held-out vertex error, all given | with the five | ANSUR mean \\|err\\| "
         "after stage 2 | ANSUR pairs within allowance | few inputs / LS floor (2; 5) | "

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "bodyfit/body_basis.h"
+#include "bodyfit/estimate.h"
 #include "bodyfit/measure.h"
 #include "bodyfit/model.h"
 #include "bodyfit/status.h"
@@ -47,6 +48,7 @@ struct EvalOptions {
   int maxHeldOut = 0;          // > 0: evaluate at most this many held-out bodies (the first ones)
   int timingSubjects = 30;     // single-threaded timing pass on the first ANSUR subjects
   bool checkIntersections = true;
+  EstimateOptions estimate;  // the estimates' options (stages are set per part)
   // For the held-out bodies (population builder): the basis, the measurement definitions and
   // the text of data/ansur2_stats.json the models were built with.
   const BodyBasis* basis = nullptr;

@@ -47,9 +47,11 @@ enum class PcaSolver { kGaussNewton, kLbfgs };
 struct EstimateOptions {
   EstimateStages stages = EstimateStages::kFull;
   // Stage 1: iterations of its solver, and the weight γ of the prior Σ (w_k − a_k)²/σ_k² against
-  // the measurement energy Σ ((m − target) / allowance)² (a: see priorAtStart). γ = 1 measured
-  // best for the held-out vertex error (docs/evaluation.md): 1e-2 let stage 1 trade shape for
-  // the last fraction of a millimetre (4.5 → 8.8 mm vertex error), 100 held it too far off.
+  // the measurement energy Σ ((m − target) / allowance)² (a: see priorAtStart). γ = 1, measured
+  // (docs/evaluation.md): weaker lets stage 1 trade shape for the last fraction of a millimetre
+  // (0.01: held-out vertex error 9.4 mm against 4.6); 3 cut the female held-out error from 5.57
+  // to 5.34 mm but left more for stage 2 on ANSUR (98.5 % against 99.25 % of the pairs within
+  // allowance, arm_length aside).
   int pcaIterations = 40;
   double priorWeight = 1.0;
   PcaSolver pcaSolver = PcaSolver::kGaussNewton;
