@@ -55,6 +55,7 @@ Worst worst;
 struct GirthWorst {
   std::string name, keep;
   std::size_t bodies = 0, compared = 0, severalLoops = 0, leftRemoved = 0;
+  std::size_t cgalOpen = 0;  // planes where CGAL returned an open polyline (not compared)
   double difference = 0;
 };
 std::vector<GirthWorst> girthWorst;
@@ -73,9 +74,9 @@ class ReportWorst : public ::testing::Environment {
       if (g.keep == "left") left = ", x < 0 dropped on " + std::to_string(g.leftRemoved);
       std::printf(
           "[ cgal     ] %-24s keep %-5s compared on %2zu of %2zu bodies "
-          "(%2zu with several loops%s): largest |girth − CGAL| %.3g mm\n",
+          "(%2zu with several loops%s; CGAL open %zu): largest |girth − CGAL| %.3g mm\n",
           g.name.c_str(), g.keep.c_str(), g.compared, g.bodies, g.severalLoops, left.c_str(),
-          g.difference);
+          g.cgalOpen, g.difference);
     }
   }
 };
@@ -425,8 +426,19 @@ void compareGirthsOnBody(const Mesh& body, const std::string& what) {
     // CGAL's closed polylines, closing duplicate dropped; those under 3 points dropped as
     // measure.cpp drops such loops.
     std::vector<std::vector<Vector3d>> loops;
-    for (const Polyline& polyline : slice(slicer, plane.origin, plane.normal)) {
-      EXPECT_TRUE(polyline.size() > 1 && polyline.front() == polyline.back()) << "open polyline";
+    const std::vector<Polyline> polylines = slice(slicer, plane.origin, plane.normal);
+    // On a closed mesh every slice is closed, but CGAL's slicer can return an open polyline where
+    // the plane passes through a vertex of a crossing (seen once in 17 × 11 planes, on a random
+    // body whose waist plane holds the navel vertex): such a plane is counted and not compared;
+    // more than one per measurement fails below.
+    bool open = false;
+    for (const Polyline& polyline : polylines)
+      open |= !(polyline.size() > 1 && polyline.front() == polyline.back());
+    if (open) {
+      EXPECT_LE(++stats.cgalOpen, 1u) << "CGAL returned open polylines again";
+      continue;
+    }
+    for (const Polyline& polyline : polylines) {
       std::vector<Vector3d> points;
       for (std::size_t k = 0; k + 1 < polyline.size(); ++k) points.push_back(toEigen(polyline[k]));
       if (points.size() >= 3) loops.push_back(std::move(points));
