@@ -126,7 +126,8 @@ struct Estimate {
 
 // Holds what every estimate with one model reuses: the measurement engine and the factored
 // smoothness prior of stage 2. Create once per model (tens of ms), then estimate many times;
-// immutable and thread-safe.
+// thread-safe. The prior is factored by the first full estimate (~250 ms natively), so linear
+// and pca estimates never wait for it.
 class Estimator {
  public:
   static Result<Estimator> create(const ShapeModel& model);

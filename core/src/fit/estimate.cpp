@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <sstream>
 
 #include "bodyfit/measure.h"
@@ -94,8 +95,27 @@ struct Estimator::Impl {
   ShapeModel model;
   Mesh templateMesh;
   std::unique_ptr<Measurer> measurer;
-  std::unique_ptr<Refiner> refiner;
   std::vector<double> allowance;  // per measurement (mm; kg for body_mass)
+
+  // Stage 2's factored smoothness prior, built by the first full estimate. It is most of what
+  // create() used to cost (measured 250 ms of 330 natively, more in wasm) and the linear and pca
+  // stages do not need it, so a first (linear) body does not wait for it. Thread-safe.
+  Result<const Refiner*> refiner() const {
+    std::call_once(refinerOnce, [this] {
+      auto created = Refiner::create(templateMesh, *measurer);
+      if (created.isOk())
+        refinerValue = std::make_unique<Refiner>(std::move(created).value());
+      else
+        refinerStatus = created.status();
+    });
+    if (!refinerValue) return refinerStatus;
+    return static_cast<const Refiner*>(refinerValue.get());
+  }
+
+ private:
+  mutable std::once_flag refinerOnce;
+  mutable std::unique_ptr<Refiner> refinerValue;
+  mutable Status refinerStatus = Status::ok();
 };
 
 Result<Estimator> Estimator::create(const ShapeModel& model) {
@@ -104,8 +124,6 @@ Result<Estimator> Estimator::create(const ShapeModel& model) {
   BODYFIT_ASSIGN_OR_RETURN(Measurer measurer,
                            Measurer::create(impl->templateMesh, model.definitions()));
   impl->measurer = std::make_unique<Measurer>(std::move(measurer));
-  BODYFIT_ASSIGN_OR_RETURN(Refiner refiner, Refiner::create(impl->templateMesh, *impl->measurer));
-  impl->refiner = std::make_unique<Refiner>(std::move(refiner));
   for (const MeasurementDefinition& d : model.definitions().measurements)
     impl->allowance.push_back(d.allowanceMm > 0 ? d.allowanceMm : 1.0);
   return Estimator(std::move(impl));
@@ -401,7 +419,8 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
     if (options.timeBudgetMs > 0)
       ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
     if (options.progress) ro.cancel = [&] { return !options.progress("full", 0.5); };
-    auto refined = impl_->refiner->refine(out.mesh, refineTargets, ro);
+    BODYFIT_ASSIGN_OR_RETURN(const Refiner* refiner, impl_->refiner());
+    auto refined = refiner->refine(out.mesh, refineTargets, ro);
     // Measurements that cannot all be met together (a kinked geodesic that has run out of
     // straightening, or ANSUR's sleeve outseam shorter than the two arm segments it spans) make
     // the constrained solve spread the misfit over their neighbours. Solve once more without the
@@ -436,7 +455,7 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
       if (!kept.empty() && kept.size() < refined.value().requested.size()) {
         if (options.timeBudgetMs > 0)
           ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
-        auto second = impl_->refiner->refine(out.mesh, kept, ro);
+        auto second = refiner->refine(out.mesh, kept, ro);
         if (second.isOk() && second.value().stop != RefineStop::kCancelled) {
           // Score the retry on every request, the dropped ones included.
           Refinement& r2 = second.value();
