@@ -15,17 +15,6 @@ namespace {
 
 void printLine(const std::string& line) { std::fprintf(stderr, "eval: %s\n", line.c_str()); }
 
-Result<int> intOption(const Args& args, const std::string& name, int fallback, int min) {
-  if (!args.has(name)) return fallback;
-  const std::string text = args.get(name);
-  char* end = nullptr;
-  const long v = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0' || v < min || v > 1000000)
-    return Status(ErrorCode::kInvalidArgument, "--" + name + " must be an integer ≥ " +
-                                                   std::to_string(min) + ", not '" + text + "'");
-  return static_cast<int>(v);
-}
-
 }  // namespace
 
 int runEval(const Args& args) {
@@ -47,11 +36,15 @@ int runEval(const Args& args) {
         IntOpt{"fresh-bodies", &options.freshBodies, 1},
         IntOpt{"max-held-out", &options.maxHeldOut, 0},
         IntOpt{"timing-subjects", &options.timingSubjects, 0}}) {
-    auto v = intOption(args, o.name, *o.target, o.min);
+    auto v = integerOption(args, o.name, *o.target, o.min);
+    if (v.isOk() && v.value() > 1000000)
+      v = Status(ErrorCode::kInvalidArgument, "--" + std::string(o.name) + " must be ≤ 1000000");
     if (!v.isOk()) return fail(args.command, v.status());
-    *o.target = v.value();
+    *o.target = static_cast<int>(v.value());
   }
-  if (args.has("fresh-seed")) options.freshSeed = std::stoull(args.get("fresh-seed"));
+  auto freshSeed = integerOption(args, "fresh-seed", static_cast<long long>(options.freshSeed));
+  if (!freshSeed.isOk()) return fail(args.command, freshSeed.status());
+  options.freshSeed = static_cast<uint64_t>(freshSeed.value());
   const std::string heldOut = args.get("held-out", "auto");
   options.populationFile = args.get("population");
   if (heldOut == "auto") {
