@@ -3,6 +3,7 @@ include(GoogleTest)
 add_executable(bodyfit_tests
   core/test_meshes.cpp
   core/basis_fixture.cpp
+  core/cli_run.cpp
   core/status_test.cpp
   core/mesh_test.cpp
   core/halfedge_test.cpp

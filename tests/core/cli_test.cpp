@@ -1,33 +1,18 @@
 // The bodyfit CLI as a user runs it: exit codes, messages, and the files it writes.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 
 #include "bodyfit/halfedge.h"
+#include "core/cli_run.h"
 #include "io/obj_io.h"
 
 namespace bodyfit {
 namespace {
 
-struct CliRun {
-  int exitCode;
-  std::string output;  // stdout and stderr
-};
-
-CliRun runCli(const std::string& arguments) {
-  const std::string command = std::string(BODYFIT_CLI_PATH) + " " + arguments + " 2>&1";
-  CliRun run{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) run.output += buffer.data();
-  const int status = pclose(pipe);
-  run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+using bodyfit::testing::CliRun;
+using bodyfit::testing::runCli;
 
 std::string tempPath(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / name).string();

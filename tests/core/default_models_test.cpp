@@ -2,15 +2,14 @@
 // and say what they are, their populations match ANSUR II within the targets, and a
 // reduced-N `bodyfit build-models` run gives the same bytes on 1 and 2 threads.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "bodyfit/model.h"
+#include "core/cli_run.h"
 #include "io/file_io.h"
 #include "population/population.h"
 
@@ -22,22 +21,8 @@ namespace fs = std::filesystem;
 
 const std::string kModels = std::string(BODYFIT_DATA_DIR) + "/models";
 
-struct CliRun {
-  int exitCode;
-  std::string output;
-};
-
-CliRun runCli(const std::string& arguments) {
-  const std::string command = std::string(BODYFIT_CLI_PATH) + " " + arguments + " 2>&1";
-  CliRun run{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) run.output += buffer.data();
-  const int status = pclose(pipe);
-  run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+using bodyfit::testing::CliRun;
+using bodyfit::testing::runCli;
 
 json readJson(const std::string& path) {
   auto text = io::readTextFile(path);

@@ -3,10 +3,8 @@
 #include "bodyfit/model.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +15,7 @@
 #include "bodyfit/mesh_codec.h"
 #include "bodyfit/train.h"
 #include "core/basis_fixture.h"
+#include "core/cli_run.h"
 #include "core/test_meshes.h"
 #include "io/file_io.h"
 #include "io/obj_io.h"
@@ -603,23 +602,8 @@ TEST(ModelBodies, RegressedHeldOutBodiesMeasureClose) {
 
 // --- the CLI
 
-struct CliRun {
-  int exitCode;
-  std::string output;
-};
-
-CliRun runCli(const std::string& arguments, bool withStderr = true) {
-  const std::string command =
-      std::string(BODYFIT_CLI_PATH) + " " + arguments + (withStderr ? " 2>&1" : " 2>/dev/null");
-  CliRun run{-1, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) run.output += buffer.data();
-  const int status = pclose(pipe);
-  run.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
-}
+using bodyfit::testing::CliRun;
+using bodyfit::testing::runCli;
 
 fs::path freshDir(const std::string& name) {
   const fs::path dir =
