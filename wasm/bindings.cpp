@@ -110,10 +110,10 @@ class Model {
     const std::vector<uint8_t> data = emscripten::convertJSArrayToNumberVector<uint8_t>(bytes);
     auto model = bodyfit::ShapeModel::fromBytes(data.data(), data.size());
     if (!model.isOk()) return statusObject(model.status());
-    auto estimator = bodyfit::Estimator::create(model.value());
-    if (!estimator.isOk()) return statusObject(estimator.status());
     auto explainer = bodyfit::Explainer::create(model.value());
     if (!explainer.isOk()) return statusObject(explainer.status());
+    auto estimator = bodyfit::Estimator::create(std::move(model).value());  // no 24 MB copy
+    if (!estimator.isOk()) return statusObject(estimator.status());
     estimator_.emplace(std::move(estimator).value());
     explainer_.emplace(std::move(explainer).value());
     return okObject();

@@ -131,6 +131,8 @@ struct Estimate {
 class Estimator {
  public:
   static Result<Estimator> create(const ShapeModel& model);
+  // The same, keeping `model` itself instead of a copy (a model is ~24 MB in memory).
+  static Result<Estimator> create(ShapeModel&& model);
 
   // InvalidArgument for an empty set or an unknown name (the message lists the valid names);
   // MeasurementOutOfRange for a value that is not finite or outside its plausible range (the

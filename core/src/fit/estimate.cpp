@@ -91,7 +91,7 @@ Result<PlausibleRange> plausibleRange(const std::string& measurement) {
 }
 
 struct Estimator::Impl {
-  explicit Impl(const ShapeModel& m) : model(m) {}
+  explicit Impl(ShapeModel m) : model(std::move(m)) {}
   ShapeModel model;
   Mesh templateMesh;
   std::unique_ptr<Measurer> measurer;
@@ -118,13 +118,15 @@ struct Estimator::Impl {
   mutable Status refinerStatus = Status::ok();
 };
 
-Result<Estimator> Estimator::create(const ShapeModel& model) {
-  auto impl = std::make_shared<Impl>(model);
-  impl->templateMesh = model.meanMesh();
+Result<Estimator> Estimator::create(const ShapeModel& model) { return create(ShapeModel(model)); }
+
+Result<Estimator> Estimator::create(ShapeModel&& model) {
+  auto impl = std::make_shared<Impl>(std::move(model));
+  impl->templateMesh = impl->model.meanMesh();
   BODYFIT_ASSIGN_OR_RETURN(Measurer measurer,
-                           Measurer::create(impl->templateMesh, model.definitions()));
+                           Measurer::create(impl->templateMesh, impl->model.definitions()));
   impl->measurer = std::make_unique<Measurer>(std::move(measurer));
-  for (const MeasurementDefinition& d : model.definitions().measurements)
+  for (const MeasurementDefinition& d : impl->model.definitions().measurements)
     impl->allowance.push_back(d.allowanceMm > 0 ? d.allowanceMm : 1.0);
   return Estimator(std::move(impl));
 }
