@@ -101,6 +101,21 @@ bool shouldStop(const RefineOptions& options, const Clock& clock, RefineStop& wh
   return false;
 }
 
+bool outerLoopDone(int iteration, const std::vector<Request>& requests,
+                   const std::vector<double>& values, const RefineOptions& options,
+                   const Clock& clock, SolverOutput& out) {
+  out.history.push_back(worstError(requests, values));
+  if (out.history.back() <= 1) {
+    out.stop = RefineStop::kConverged;
+    return true;
+  }
+  if (iteration >= options.maxOuterIterations) {
+    out.stop = RefineStop::kIterationLimit;
+    return true;
+  }
+  return shouldStop(options, clock, out.stop);
+}
+
 Result<std::vector<MeasurementResult>> Timed::measure(const Measurer& m, const Mesh& body,
                                                       bool gradients, bool explain) {
   Clock clock;
@@ -372,16 +387,7 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
   };
 
   for (int k = 0;; ++k) {
-    out.history.push_back(worstError(requests, values));
-    if (out.history.back() <= 1) {
-      out.stop = RefineStop::kConverged;
-      break;
-    }
-    if (k >= options.maxOuterIterations) {
-      out.stop = RefineStop::kIterationLimit;
-      break;
-    }
-    if (shouldStop(options, clock, out.stop)) break;
+    if (outerLoopDone(k, requests, values, options, clock, out)) break;
 
     bool accepted = false, failed = false;
     for (int attempt = 0; attempt < 2 && !accepted; ++attempt) {

@@ -113,6 +113,12 @@ struct SolverOutput {
   std::vector<double> history;
   double measureMs = 0;
 };
+// The outer loop's stop tests, the same for both solvers: appends the worst error to out.history
+// and returns true, with out.stop set, when every request is met, after maxOuterIterations
+// iterations, or when the time budget is spent or the caller cancelled.
+bool outerLoopDone(int iteration, const std::vector<Request>& requests,
+                   const std::vector<double>& values, const RefineOptions& options,
+                   const Clock& clock, SolverOutput& out);
 SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
                                std::vector<MeasurementResult> startMeasured,
                                const std::vector<Request>& requests, const RefineOptions& options,

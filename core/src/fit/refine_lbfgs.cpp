@@ -243,16 +243,7 @@ SolverOutput refinePaperLbfgs(const Refiner::Impl& impl, const Mesh& start,
   constexpr int kChunk = 100;
 
   for (int k = 0;; ++k) {
-    out.history.push_back(worstError(requests, values));
-    if (out.history.back() <= 1) {
-      out.stop = RefineStop::kConverged;
-      break;
-    }
-    if (k >= options.maxOuterIterations) {
-      out.stop = RefineStop::kIterationLimit;
-      break;
-    }
-    if (shouldStop(options, clock, out.stop)) break;
+    if (outerLoopDone(k, requests, values, options, clock, out)) break;
     auto explained = timed.measure(impl.measurer, current, false, true);
     if (!explained.isOk()) {
       out.stop = RefineStop::kMeasurementFailed;
