@@ -36,6 +36,10 @@ struct Landmark {
   std::string how;  // how it was found on the template, for people
 };
 
+// The landmark's point on `body` (the weighted sum above). Precondition: its vertex ids are in
+// range (MeasurementSet / Measurer::create check them).
+Eigen::Vector3d landmarkPoint(const Landmark& landmark, const Mesh& body);
+
 // How a girth's plane is placed on a body. The plane passes through `origin` moved `offsetMm`
 // along the normal; the normal is
 //   vertical: +y, tilted forward (towards +z) by tiltDegrees: the plane then rises towards the

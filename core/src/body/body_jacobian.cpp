@@ -472,13 +472,6 @@ struct GradientSum {
   }
 };
 
-Eigen::Vector3d landmarkPoint(const Landmark& l, const Mesh& body) {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
-  for (std::size_t k = 0; k < l.vertices.size(); ++k)
-    p += l.weights[k] * body.vertex(l.vertices[k]);
-  return p;
-}
-
 struct PositionHash {
   std::size_t operator()(const Eigen::Vector3d& p) const {
     uint64_t h = 1469598103934665603ull;

@@ -32,13 +32,6 @@ const Landmark* findLandmark(const MeasurementSet& set, const std::string& name)
   return nullptr;
 }
 
-Vector3d landmarkPoint(const Landmark& l, const Mesh& body) {
-  Vector3d p = Vector3d::Zero();
-  for (std::size_t k = 0; k < l.vertices.size(); ++k)
-    p += l.weights[k] * body.vertex(l.vertices[k]);
-  return p;
-}
-
 void addLandmark(const Landmark& l, const Vector3d& d, SparseGradient& g) {
   for (std::size_t k = 0; k < l.vertices.size(); ++k) {
     g.vertices.push_back(l.vertices[k]);

@@ -61,13 +61,6 @@ class GradientBuilder {
   std::vector<std::pair<uint32_t, Vector3d>> entries_;
 };
 
-Vector3d landmarkPoint(const Landmark& l, const Mesh& body) {
-  Vector3d p = Vector3d::Zero();
-  for (std::size_t k = 0; k < l.vertices.size(); ++k)
-    p += l.weights[k] * body.vertex(l.vertices[k]);
-  return p;
-}
-
 void addLandmarkGradient(const Landmark& l, const Vector3d& d, GradientBuilder& g) {
   for (std::size_t k = 0; k < l.vertices.size(); ++k) g.add(l.vertices[k], l.weights[k] * d);
 }
@@ -384,6 +377,13 @@ Result<double> Measurer::frozenGirth(const Mesh& frozenOn, const Mesh& body, int
   BODYFIT_RETURN_IF_ERROR(checkBody(body));
   BODYFIT_ASSIGN_OR_RETURN(GirthCut cut, cutGirth(*impl_, index, frozenOn));
   return frozenPerimeter(cut.hull, body, nullptr);
+}
+
+Vector3d landmarkPoint(const Landmark& landmark, const Mesh& body) {
+  Vector3d p = Vector3d::Zero();
+  for (std::size_t k = 0; k < landmark.vertices.size(); ++k)
+    p += landmark.weights[k] * body.vertex(landmark.vertices[k]);
+  return p;
 }
 
 }  // namespace bodyfit
