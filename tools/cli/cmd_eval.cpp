@@ -69,15 +69,12 @@ int runEval(const Args& args) {
            {"prior-weight", &options.estimate.priorWeight},
            {"observation-noise", &options.estimate.observationNoise},
            {"max-mahalanobis", &options.estimate.maxMahalanobis}}) {
-    if (!args.has(name)) continue;
-    char* end = nullptr;
-    const std::string text = args.get(name);
-    const double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || *end != '\0' || !(v >= 0) || !std::isfinite(v))
-      return fail(args.command,
-                  Status(ErrorCode::kInvalidArgument,
-                         std::string("--") + name + " must be a number ≥ 0, not '" + text + "'"));
-    *target = v;
+    auto v = numberOption(args, name, *target);
+    if (v.isOk() && v.value() < 0)
+      v = Status(ErrorCode::kInvalidArgument,
+                 std::string("--") + name + " must be a number ≥ 0, not '" + args.get(name) + "'");
+    if (!v.isOk()) return fail(args.command, v.status());
+    *target = v.value();
   }
   if (args.has("pca-solver")) {
     const std::string solver = args.get("pca-solver");

@@ -722,6 +722,8 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     c.body.seed = candidateSeed(options.seed, stats.sex, stream, index);
     Rng rng(c.body.seed);
     VectorXd z(dims);
+    // Drawn even when the moment-matched row replaces it: the restarts then see the same rng
+    // stream either way.
     for (Eigen::Index a = 0; a < dims; ++a) z[a] = rng.normal();
     const MatrixXd& matched = stream == kPilotStream ? pilotDraws : populationDraws;
     if (static_cast<Eigen::Index>(index) < matched.rows())
