@@ -83,6 +83,9 @@ const hook = {
   get restarts() {
     return engine.restarts; // crashes the current worker was restarted after
   },
+  get rendering() {
+    return viewer?.rendering ?? null; // software or GPU, shadow kind, frames drawn
+  },
   restartsCompleted: 0, // restarts that finished (the models loaded again)
   measurementInfo: () => model?.measurements.map((m) => ({ ...m })) ?? [],
   units: () => state.units,
@@ -453,6 +456,10 @@ async function load() {
     () => mark("worker"),
     () => {},
   );
+  loadingModel.then(
+    () => mark("modelArrived"), // in the page; "model" below also waits for the viewer
+    () => {},
+  );
   viewer ??= await createViewer();
   mark("viewer");
   useModel(await loadingModel);
@@ -467,7 +474,11 @@ async function load() {
   await run("linear");
   if (!lastResult) throw new Error("the first estimate failed");
   mark("shown");
+  // On screen: the frame that draws it has been composited once the frame after it starts (the
+  // GPU work of a render() call runs after it returns; SwiftShader takes long for a first frame).
   await nextFrame();
+  await nextFrame();
+  mark("painted");
   hook.firstBodyMs ??= performance.now();
   setState("ready");
   await run("full");

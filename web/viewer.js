@@ -31,12 +31,19 @@ export class Viewer {
   init() {
     const { width, height } = this.size();
 
-    // preserveDrawingBuffer: screenshots and pixel checks read the canvas between frames.
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer = createRenderer();
+    // Software WebGL (no GPU: SwiftShader, llvmpipe) took ~150 ms a frame for the body with 4×
+    // MSAA and a shadow-map pass and ~50 ms without both, and its first frame ~500 ms longer
+    // (headless Chromium, 2 cores). There the body gets neither; a soft contact shadow stands in.
+    this.software = isSoftwareRenderer(this.renderer);
+    if (!this.software) {
+      this.renderer.dispose();
+      this.renderer = createRenderer({ antialias: true });
+    }
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
     this.renderer.setSize(width, height);
-    this.renderer.shadowMap.enabled = true;
-    this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
+    this.renderer.shadowMap.enabled = !this.software;
+    this.renderer.shadowMap.type = THREE.PCFShadowMap;
     this.container.appendChild(this.renderer.domElement);
 
     this.scene = new THREE.Scene();
@@ -54,7 +61,7 @@ export class Viewer {
     this.key.position.set(-1200, 3200, 1600);
     this.key.castShadow = true;
     this.key.shadow.mapSize.set(1024, 1024);
-    this.key.shadow.radius = 6;
+    this.key.shadow.radius = 4; // PCF: a few texels of penumbra
     this.key.shadow.bias = -0.0005;
     Object.assign(this.key.shadow.camera, {
       left: -1200,
@@ -79,7 +86,10 @@ export class Viewer {
     );
     this.floor.position.y = 0.5; // just above the grid lines, so the shadow darkens them too
     this.floor.receiveShadow = true;
+    this.floor.visible = !this.software;
     this.scene.add(this.floor);
+    this.contactShadow = this.software ? contactShadow() : null;
+    if (this.contactShadow) this.scene.add(this.contactShadow);
 
     this.material = new THREE.MeshStandardMaterial({
       color: kBodyColor,
@@ -90,9 +100,10 @@ export class Viewer {
     this.tapes = new TapeLines();
     this.scene.add(this.tapes.group);
 
-    // Until the first body arrives, a degenerate stand-in with the body's attributes (and a tape)
-    // is in the scene, so the first frames compile every shader while the model still loads;
-    // SwiftShader takes hundreds of ms for them, which would otherwise delay the first body.
+    // Until the first body arrives, a degenerate stand-in with the body's attributes and index type
+    // (and a tape) is in the scene, so that every shader compiles while the model still loads
+    // (SwiftShader takes hundreds of ms). Nothing is drawn until then: compileAsync compiles
+    // without blocking the main thread, which must stay free to pass the worker's messages on.
     this.hasBody = false;
     this.mesh = new THREE.Mesh(placeholderGeometry(), this.material);
     this.mesh.name = "body";
@@ -110,6 +121,8 @@ export class Viewer {
     this.onWindowResize = this.onWindowResize.bind(this);
     this.animate = this.animate.bind(this);
     // Render on demand: controls emit 'change' while the user drags and while damping settles.
+    this.needsFrame = false;
+    this.framesDrawn = 0;
     this.controls.addEventListener("change", this.render);
     // Until the user orbits or zooms, a resize frames the body again for the new aspect.
     this.framedView = null;
@@ -118,8 +131,11 @@ export class Viewer {
     this.resizeObserver = new ResizeObserver(this.onWindowResize);
     this.resizeObserver.observe(this.container);
     window.addEventListener("resize", this.onWindowResize);
-    this.renderer.setAnimationLoop(this.animate);
     this.onWindowResize();
+    this.compiled = this.renderer.compileAsync(this.scene, this.camera).catch((err) => {
+      console.warn("bodyfit: shaders compile on the first frame instead:", err);
+    });
+    this.renderer.setAnimationLoop(this.animate);
   }
 
   size() {
@@ -158,8 +174,19 @@ export class Viewer {
       this.mesh.geometry.dispose();
       this.mesh.geometry = geometry;
     }
+    if (this.contactShadow) fitContactShadow(this.contactShadow, this.mesh.geometry.boundingBox);
     if (frame) this.frameToFit(kViews.default);
     this.render();
+  }
+
+  /** How the body is drawn, for the status of the page and its tests. */
+  get rendering() {
+    return {
+      software: this.software,
+      antialias: !this.software,
+      shadow: this.software ? "contact" : "shadow map",
+      framesDrawn: this.framesDrawn,
+    };
   }
 
   /** Points the camera along a named view ('front', 'side', 'back', 'default'), framed to fit. */
@@ -214,11 +241,20 @@ export class Viewer {
   }
 
   animate() {
-    this.controls.update(); // damping; renders through the 'change' listener when it moves
+    this.controls.update(); // damping; asks for a frame through the 'change' listener
+    if (this.needsFrame && this.hasBody) {
+      this.needsFrame = false;
+      this.renderer.render(this.scene, this.camera);
+      this.framesDrawn++;
+    }
   }
 
+  /**
+   * Asks for a frame: drawn once at the next animation frame however many changes (body, tapes,
+   * camera) ask for it; a software rasteriser takes ~50 ms for each draw.
+   */
   render() {
-    this.renderer.render(this.scene, this.camera);
+    this.needsFrame = true;
   }
 
   dispose() {
@@ -230,10 +266,60 @@ export class Viewer {
     this.material.dispose();
     this.floor.geometry.dispose();
     this.floor.material.dispose();
+    if (this.contactShadow) {
+      this.contactShadow.geometry.dispose();
+      this.contactShadow.material.map.dispose();
+      this.contactShadow.material.dispose();
+    }
     this.tapes.dispose();
     this.renderer.dispose();
     this.renderer.domElement.remove();
   }
+}
+
+function createRenderer({ antialias = false } = {}) {
+  // preserveDrawingBuffer: screenshots and pixel checks read the canvas between frames.
+  return new THREE.WebGLRenderer({ antialias, preserveDrawingBuffer: true });
+}
+
+/** True for a CPU rasteriser; unknown renderers (the debug extension is hidden) count as GPUs. */
+function isSoftwareRenderer(renderer) {
+  const gl = renderer.getContext();
+  const info = gl.getExtension("WEBGL_debug_renderer_info");
+  const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : "";
+  return /swiftshader|llvmpipe|softpipe|software/i.test(name);
+}
+
+// A soft dark ellipse on the floor under the body, for renderers without the shadow map: one
+// textured quad, no extra pass. Its size follows the body's footprint (fitContactShadow).
+function contactShadow() {
+  const size = 128;
+  const canvas = document.createElement("canvas");
+  canvas.width = canvas.height = size;
+  const ctx = canvas.getContext("2d");
+  const gradient = ctx.createRadialGradient(size / 2, size / 2, 0, size / 2, size / 2, size / 2);
+  gradient.addColorStop(0, "rgba(0, 0, 0, 0.32)");
+  gradient.addColorStop(0.5, "rgba(0, 0, 0, 0.16)");
+  gradient.addColorStop(1, "rgba(0, 0, 0, 0)");
+  ctx.fillStyle = gradient;
+  ctx.fillRect(0, 0, size, size);
+  const texture = new THREE.CanvasTexture(canvas);
+  texture.colorSpace = THREE.SRGBColorSpace;
+  const shadow = new THREE.Mesh(
+    new THREE.PlaneGeometry(1, 1).rotateX(-Math.PI / 2),
+    new THREE.MeshBasicMaterial({ map: texture, transparent: true, depthWrite: false }),
+  );
+  shadow.name = "contact shadow";
+  shadow.position.y = 0.5; // just above the grid lines, so the shadow darkens them too
+  shadow.renderOrder = -1;
+  return shadow;
+}
+
+function fitContactShadow(shadow, box) {
+  const size = box.getSize(new THREE.Vector3());
+  shadow.position.x = (box.min.x + box.max.x) / 2;
+  shadow.position.z = (box.min.z + box.max.z) / 2;
+  shadow.scale.set(size.x * 1.3, 1, Math.max(size.z * 2.2, size.x * 0.6));
 }
 
 function placeholderGeometry() {
@@ -243,7 +329,7 @@ function placeholderGeometry() {
     "normal",
     new THREE.BufferAttribute(new Float32Array([0, 1, 0, 0, 1, 0, 0, 1, 0]), 3),
   );
-  geometry.setIndex([0, 1, 2]);
+  geometry.setIndex(new THREE.BufferAttribute(new Uint32Array([0, 1, 2]), 1)); // as the body's
   return geometry;
 }
 

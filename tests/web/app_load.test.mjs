@@ -14,6 +14,7 @@ import {
   hookOf,
   assertCleanLog,
   analysePng,
+  lumaPatches,
   pixelDifference,
   shootPage,
   shootViewport,
@@ -72,10 +73,8 @@ test("load and first body: lit, shaded, whole in frame on the floor grid, every 
         `${hook.wasmTimings.full.map((x) => x.toFixed(1)).join(", ")} ms in the worker`,
     );
     await shootPage(page, "app-first-body");
-    const px = await analysePng(
-      browser.context,
-      await shootViewport(page, "app-first-body-viewport"),
-    );
+    const viewportPng = await shootViewport(page, "app-first-body-viewport");
+    const px = await analysePng(browser.context, viewportPng);
     t.diagnostic(`body pixels: ${(100 * px.share).toFixed(1)} %, box ${JSON.stringify(px.box)}`);
     assert.ok(px.share > 0.03 && px.share < 0.6, `body covers ${(100 * px.share).toFixed(1)} %`);
     // Whole in frame: the body's pixels stay clear of every edge.
@@ -88,6 +87,20 @@ test("load and first body: lit, shaded, whole in frame on the floor grid, every 
     assert.ok(Math.abs(centreX - px.width / 2) < 0.15 * px.width, `body centre x ${centreX}`);
     // Lit and shaded, not a flat silhouette.
     assert.ok(px.lumaStd > 8, `body luma std ${px.lumaStd.toFixed(1)}`);
+    // A soft shadow on the floor: just below the feet the floor is darker than the floor well to
+    // the side on the same row. Headless Chromium draws with SwiftShader, so the page chose its
+    // software path: no MSAA and the contact shadow instead of the shadow map (viewer.js).
+    const rendering = await page.evaluate(() => window.__bodyfit.rendering);
+    t.diagnostic(`rendering ${JSON.stringify(rendering)}`);
+    assert.equal(rendering.software, true, "SwiftShader is recognised as a software renderer");
+    assert.equal(rendering.shadow, "contact");
+    const floorRow = Math.min(px.height - 6, px.box.maxY + 6);
+    const [underFeet, beside] = await lumaPatches(browser.context, viewportPng, [
+      [Math.round(centreX), floorRow],
+      [Math.round(centreX - 0.4 * px.width), floorRow],
+    ]);
+    t.diagnostic(`floor luma under the feet ${underFeet.toFixed(1)}, beside ${beside.toFixed(1)}`);
+    assert.ok(underFeet < beside - 12, "the floor under the body is in shadow");
 
     // Every measurement of the model has a row with a labelled slider and numeric field.
     const names = await page.evaluate(() => window.__bodyfit.measurementNames);
@@ -99,6 +112,23 @@ test("load and first body: lit, shaded, whole in frame on the floor grid, every 
     assert.ok(await page.getByRole("slider", { name: "Waist circumference slider" }).isVisible());
     assert.ok(await page.getByRole("textbox", { name: "Waist circumference" }).isVisible());
     assert.ok(await page.getByRole("checkbox", { name: "Use Waist circumference" }).isChecked());
+
+    // A new body, its tape lines and the fit summary arrive together and are drawn in one frame
+    // (the viewer draws once per animation frame however many changes ask for it).
+    // (Focusing the field highlights its tape: that frame is drawn before counting.)
+    const framesDrawn = () =>
+      page.evaluate(async () => {
+        for (let i = 0; i < 3; i++) await new Promise((r) => requestAnimationFrame(r));
+        return window.__bodyfit.rendering.framesDrawn;
+      });
+    const waistField = page.getByRole("textbox", { name: "Waist circumference" });
+    await waistField.fill("75");
+    const drawnBefore = await framesDrawn();
+    const estimatesBefore = (await hookOf(page)).estimates;
+    await waistField.press("Enter");
+    await waitForFullBody(page, { after: estimatesBefore });
+    const drawn = await framesDrawn();
+    assert.equal(drawn - drawnBefore, 1, "frames drawn for one new body");
 
     // The view buttons move the camera; the body stays in frame.
     await page.getByRole("button", { name: "Side" }).click();

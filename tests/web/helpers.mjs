@@ -16,7 +16,7 @@ export const kResultsDir = path.join(kRepoRoot, "test-results");
 export const kReadyTimeoutMs = 90_000; // SwiftShader compiles shaders slowly on a shared machine
 export const kViewport = { width: 1280, height: 800 };
 // Exactly the flags of docs TOOLCHAIN.md, "Headless browser tests".
-const kChromiumArgs = [
+export const kChromiumArgs = [
   "--no-sandbox",
   "--disable-gpu",
   "--disable-quic",
@@ -201,6 +201,34 @@ export async function analysePng(context, png) {
         lumaStd: std,
       };
     }, png.toString("base64"));
+  } finally {
+    await page.close();
+  }
+}
+
+/** Mean luma of the (2·half+1)² patch around each [x, y] of `points` in a PNG. */
+export async function lumaPatches(context, png, points, half = 4) {
+  const page = await context.newPage();
+  try {
+    return await page.evaluate(
+      async ([b64, pts, h]) => {
+        const img = new Image();
+        img.src = `data:image/png;base64,${b64}`;
+        await img.decode();
+        const canvas = document.createElement("canvas");
+        Object.assign(canvas, { width: img.width, height: img.height });
+        const ctx = canvas.getContext("2d", { willReadFrequently: true });
+        ctx.drawImage(img, 0, 0);
+        return pts.map(([x, y]) => {
+          const { data } = ctx.getImageData(x - h, y - h, 2 * h + 1, 2 * h + 1);
+          let sum = 0;
+          for (let i = 0; i < data.length; i += 4)
+            sum += 0.2126 * data[i] + 0.7152 * data[i + 1] + 0.0722 * data[i + 2];
+          return sum / (data.length / 4);
+        });
+      },
+      [png.toString("base64"), points, half],
+    );
   } finally {
     await page.close();
   }
