@@ -164,6 +164,7 @@ const nativeBench = join(root, "build/bin/bodyfit_bench");
 if (process.env.BENCH_NATIVE !== "0" && existsSync(nativeBench)) {
   const list = execFileSync(nativeBench, ["--benchmark_list_tests"], { encoding: "utf8" });
   if (/Estimat/.test(list)) {
+    // Google Benchmark writes the CV of an all-zero counter as a bare NaN, which is not JSON.
     const json = JSON.parse(
       execFileSync(
         nativeBench,
@@ -174,7 +175,7 @@ if (process.env.BENCH_NATIVE !== "0" && existsSync(nativeBench)) {
           "--benchmark_format=json",
         ],
         { encoding: "utf8", env: { ...process.env, BODYFIT_MODEL_DIR: join(modelPath, "..") } },
-      ),
+      ).replace(/\bNaN\b/g, "null"),
     );
     console.log("native bodyfit_bench (warm, its own inputs), medians:");
     for (const b of json.benchmarks.filter((b) => b.aggregate_name === "median"))

@@ -199,6 +199,7 @@ class Model {
     timings.set("pca", e.timings.pcaMs);
     timings.set("full", e.timings.fullMs);
     timings.set("measure", e.timings.measureMs);
+    timings.set("prepare", e.timings.prepareMs);
     timings.set("explain", msSince(explainStart));
     timings.set("total", msSince(start));
     out.set("timings", timings);

@@ -196,6 +196,11 @@ export interface EstimateTimings {
   full: number;
   /** Measuring the result (achieved values). */
   measure: number;
+  /**
+   * One-time work of the model, done by its first full estimate and not counted in `full`
+   * (factoring the refinement's smoothness prior); 0 afterwards.
+   */
+  prepare: number;
   /** Computing explain geometry and normals. */
   explain: number;
   /** The whole estimate call as the caller sees it (in the thread that ran it). */

@@ -176,6 +176,27 @@ TEST(Estimate, StagesMeetTheGivenMeasurementsAndLeaveTheRestFree) {
   }
 }
 
+// The first full estimate of an Estimator factors stage 2's smoothness prior; that one-time work
+// is reported as prepareMs and left out of fullMs, so stage times compare across estimates.
+TEST(Estimate, TheFirstFullEstimateReportsItsOneTimePreparationApart) {
+  const Fixture& f = fixture("female");
+  auto estimator = Estimator::create(f.model);
+  ASSERT_TRUE(estimator.isOk());
+  const MeasurementValues values = subset(bodyValues(f, 2, 1.0), kFive);
+  EstimateOptions linear;
+  linear.stages = EstimateStages::kLinear;
+  auto first = estimator.value().estimate(values, linear);
+  ASSERT_TRUE(first.isOk());
+  EXPECT_EQ(first.value().timings.prepareMs, 0) << "a linear estimate needs no stage 2 prior";
+  auto full = estimator.value().estimate(values, EstimateOptions{});
+  auto again = estimator.value().estimate(values, EstimateOptions{});
+  ASSERT_TRUE(full.isOk() && again.isOk());
+  EXPECT_GT(full.value().timings.prepareMs, 0);
+  EXPECT_GT(full.value().timings.fullMs, 0);
+  EXPECT_EQ(again.value().timings.prepareMs, 0);
+  EXPECT_EQ(full.value().mesh.positions, again.value().mesh.positions);
+}
+
 TEST(Estimate, AllMeasurementsOfAPlausibleBodyAreMetSmoothlyWithoutNewIntersections) {
   for (const char* sex : kSexes) {
     const Fixture& f = fixture(sex);

@@ -115,7 +115,7 @@ test("estimate returns drawable arrays, requested/achieved/predicted, explain, t
       model.measurementNames.filter((n) => !(n in inputs.two)).sort(),
     );
     for (const p of Object.values(r.predicted)) assert.ok(p.sd > 0 && Number.isFinite(p.mean));
-    for (const key of ["linear", "pca", "full", "measure", "explain", "total"])
+    for (const key of ["linear", "pca", "full", "measure", "prepare", "explain", "total"])
       assert.ok(r.timings[key] >= 0, key);
     assert.ok(Array.isArray(r.warnings));
     assert.equal(typeof r.converged, "boolean");

@@ -58,7 +58,8 @@ ordered_json reportJson(const Estimate& e) {
   r["timings_ms"] = {{"linear", e.timings.linearMs},
                      {"pca", e.timings.pcaMs},
                      {"full", e.timings.fullMs},
-                     {"measure", e.timings.measureMs}};
+                     {"measure", e.timings.measureMs},
+                     {"prepare", e.timings.prepareMs}};
   r["iterations"] = {{"pca", e.pcaIterations}, {"full", e.refineIterations}};
   r["converged"] = e.converged;
   r["warnings"] = e.warnings;

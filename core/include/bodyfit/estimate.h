@@ -101,6 +101,9 @@ struct StageBody {
 
 struct StageTiming {
   double linearMs = 0, pcaMs = 0, fullMs = 0, measureMs = 0;
+  // One-time work of an Estimator, done by its first full estimate and not counted in fullMs:
+  // factoring stage 2's smoothness prior. 0 on every later estimate.
+  double prepareMs = 0;
 };
 
 struct Estimate {

@@ -4,6 +4,7 @@
 
 #include <LBFGS.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -107,13 +108,16 @@ struct Estimator::Impl {
         refinerValue = std::make_unique<Refiner>(std::move(created).value());
       else
         refinerStatus = created.status();
+      refinerDone = true;
     });
     if (!refinerValue) return refinerStatus;
     return static_cast<const Refiner*>(refinerValue.get());
   }
+  bool refinerReady() const { return refinerDone.load(); }
 
  private:
   mutable std::once_flag refinerOnce;
+  mutable std::atomic<bool> refinerDone{false};
   mutable std::unique_ptr<Refiner> refinerValue;
   mutable Status refinerStatus = Status::ok();
 };
@@ -421,7 +425,10 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
     if (options.timeBudgetMs > 0)
       ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
     if (options.progress) ro.cancel = [&] { return !options.progress("full", 0.5); };
+    const Clock::time_point prepareStart = Clock::now();
+    const bool prepared = impl_->refinerReady();
     BODYFIT_ASSIGN_OR_RETURN(const Refiner* refiner, impl_->refiner());
+    if (!prepared) out.timings.prepareMs = msSince(prepareStart);
     auto refined = refiner->refine(out.mesh, refineTargets, ro);
     // Measurements that cannot all be met together (a kinked geodesic that has run out of
     // straightening, or ANSUR's sleeve outseam shorter than the two arm segments it spans) make
@@ -495,7 +502,7 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
     } else {
       out.warnings.push_back("stage 2 could not refine the body: " + refined.status().message());
     }
-    out.timings.fullMs = msSince(t0);
+    out.timings.fullMs = msSince(t0) - out.timings.prepareMs;
     if (!keepGoing("full", 1)) return cancelled();
     keepStage(EstimateStages::kFull, out.mesh);
   }
