@@ -7,6 +7,7 @@ add_library(bodyfit_core STATIC
   src/geometry/plane_cut.cpp
   src/geometry/convex_hull.cpp
   src/geometry/shortest_path.cpp
+  src/geometry/self_intersection.cpp
   src/measure/measurement_set.cpp
   src/measure/measure.cpp
   src/measure/explain.cpp
@@ -20,6 +21,7 @@ add_library(bodyfit_core STATIC
   src/fit/refine.cpp
   src/fit/refine_lbfgs.cpp
   src/fit/refine_girth.cpp
+  src/fit/untangle.cpp
   src/fit/estimate.cpp
 )
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)

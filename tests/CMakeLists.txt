@@ -23,6 +23,7 @@ add_executable(bodyfit_tests
   core/model_fuzz_corpus_test.cpp
   core/refine_test.cpp
   core/estimate_test.cpp
+  core/untangle_test.cpp
   core/eval_test.cpp
 )
 target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools GTest::gtest_main)

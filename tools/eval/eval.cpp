@@ -947,9 +947,11 @@ Result<EvalReport> evaluate(const std::vector<ModelInput>& models, const EvalOpt
      << "Method: ../shared/docs/METHOD.md §5, issue 5. Errors are |achieved − requested|, "
      << "achieved measured on the output mesh with the same engine; vertex errors are mean "
      << "per-vertex distances to the true body. Defaults: stages full, stage 1 "
-     << options.estimate.pcaIterations << " L-BFGS iterations with prior weight "
+     << (options.estimate.pcaSolver == PcaSolver::kGaussNewton ? "Levenberg–Marquardt" : "L-BFGS")
+     << " (≤ " << options.estimate.pcaIterations << " iterations) with prior weight "
      << options.estimate.priorWeight << ", stage 2 constrained Gauss–Newton, ≤ "
-     << options.estimate.refineIterations << " outer iterations.\n\n"
+     << options.estimate.refineIterations << " outer iterations, then untangling "
+     << (options.estimate.untangle ? "on" : "off") << ".\n\n"
      << "## Headline\n\n"
      << "| model | held-out vertex error, all given | with the five | ANSUR mean \\|err\\| "
         "after stage 2 | ANSUR pairs within allowance | few inputs / LS floor (2; 5) | "

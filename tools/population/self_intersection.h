@@ -75,8 +75,6 @@ class SelfIntersectionChecker {
   std::vector<bool> ignoredTriangle_;             // head, feet, hands: not checked
   std::vector<bool> leftTriangle_;                // template centroid at x > 0
   std::vector<bool> cleftTriangle_;               // in the natal cleft
-  static std::size_t countIntersectingPairs(const Mesh& mesh, const std::vector<bool>* ignored,
-                                            std::vector<std::pair<uint32_t, uint32_t>>* pairs);
 };
 
 }  // namespace bodyfit::population

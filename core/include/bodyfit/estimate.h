@@ -84,6 +84,10 @@ struct EstimateOptions {
   double maxMahalanobis = 25;
   // Keep the body of every stage run (Estimate::stageBodies), each measured: for evaluation.
   bool keepStages = false;
+  // After the last stage (pca or full), push apart the body's sheets where it passes through
+  // itself (breast into chest, the folds behind the armpits, the thighs); the head, hands and
+  // feet are left out. False keeps the stage's body as it is, for comparison.
+  bool untangle = true;
 };
 
 struct Prediction {
@@ -123,6 +127,10 @@ struct Estimate {
   // Stage 2 only: why it stopped, and how far and how smoothly it moved the stage-1 body.
   RefineStop refineStop = RefineStop::kConverged;
   DisplacementStats refineDisplacement;
+  // Untangling (EstimateOptions::untangle): intersecting triangle pairs the last stage left, the
+  // pairs still there afterwards (a warning names them), and the largest vertex move.
+  std::size_t intersectingPairsBefore = 0, intersectingPairsAfter = 0;
+  double untangleMoveMm = 0;
   // With EstimateOptions::keepStages: linear, then pca and full as far as they ran.
   std::vector<StageBody> stageBodies;
 };

@@ -12,6 +12,8 @@
 
 #include "bodyfit/measure.h"
 #include "bodyfit/refine.h"
+#include "bodyfit/self_intersection.h"
+#include "fit/untangle.h"
 
 namespace bodyfit {
 
@@ -97,6 +99,8 @@ struct Estimator::Impl {
   Mesh templateMesh;
   std::unique_ptr<Measurer> measurer;
   std::vector<double> allowance;  // per measurement (mm; kg for body_mass)
+  // Null when the model's definitions lack the landmarks that bound the head, hands and feet.
+  std::unique_ptr<fit::Untangler> untangler;
 
   // Stage 2's factored smoothness prior, built by the first full estimate. It is most of what
   // create() used to cost (measured 250 ms of 330 natively, more in wasm) and the linear and pca
@@ -132,6 +136,10 @@ Result<Estimator> Estimator::create(ShapeModel&& model) {
   impl->measurer = std::make_unique<Measurer>(std::move(measurer));
   for (const MeasurementDefinition& d : impl->model.definitions().measurements)
     impl->allowance.push_back(d.allowanceMm > 0 ? d.allowanceMm : 1.0);
+  auto exempt = contactExemptVertices(impl->templateMesh, impl->model.definitions());
+  if (exempt.isOk())
+    impl->untangler = std::make_unique<fit::Untangler>(
+        impl->templateMesh, trianglesWithAllVertices(impl->templateMesh, exempt.value()));
   return Estimator(std::move(impl));
 }
 
@@ -411,6 +419,41 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
   }
   out.pcaMahalanobis = mahalanobis(model, weights);
   out.mesh = model.reconstruct(weights);
+  // Untangles the last stage's body (not the linear one: the live path stays ~1 ms).
+  auto untangle = [&] {
+    if (!options.untangle || !impl_->untangler) return;
+    Mesh untangled = out.mesh;
+    const fit::UntangleReport u = impl_->untangler->untangle(untangled);
+    out.intersectingPairsBefore = out.intersectingPairsAfter = u.pairsBefore;
+    if (u.pairsBefore == 0) return;
+    // The push can move a girth's plane onto another loop (a neck read 206 mm off on ANSUR II):
+    // it is kept only if no request ends further from its target than the allowance or than
+    // it was before.
+    auto before = impl_->measurer->measure(out.mesh);
+    auto after = impl_->measurer->measure(untangled);
+    bool keep = before.isOk() && after.isOk();
+    for (std::size_t j = 0; keep && j < given.size(); ++j) {
+      const int i = given[j];
+      const double was = std::abs(before.value()[i] - targets[j]);
+      const double is = std::abs(after.value()[i] - targets[j]);
+      keep = is <= std::max(was, impl_->allowance[i]);
+    }
+    if (keep) {
+      out.mesh = std::move(untangled);
+      out.intersectingPairsAfter = u.pairsAfter;
+      out.untangleMoveMm = u.maxMoveMm;
+    }
+    if (out.intersectingPairsAfter > 0)
+      out.warnings.push_back(
+          "the body passes through itself: " + std::to_string(out.intersectingPairsAfter) +
+          " pairs of triangles cross" +
+          (keep ? " after untangling" : " (untangling moved a measurement)"));
+  };
+  if (options.stages == EstimateStages::kPca) {
+    const Clock::time_point t0 = Clock::now();
+    untangle();
+    out.timings.pcaMs += msSince(t0);
+  }
   if (options.stages != EstimateStages::kLinear) keepStage(EstimateStages::kPca, out.mesh);
 
   if (options.stages == EstimateStages::kFull) {
@@ -502,6 +545,7 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
     } else {
       out.warnings.push_back("stage 2 could not refine the body: " + refined.status().message());
     }
+    untangle();
     out.timings.fullMs = msSince(t0) - out.timings.prepareMs;
     if (!keepGoing("full", 1)) return cancelled();
     keepStage(EstimateStages::kFull, out.mesh);

@@ -1,0 +1,39 @@
+// Self-intersections of a triangle mesh: the pairs of triangles that share no vertex and
+// intersect, found with a uniform grid (cells of about two edge lengths) and edge–triangle tests
+// (Möller & Trumbore, "Fast, minimum storage ray-triangle intersection", JGT 2(1), 1997: two
+// non-coplanar triangles intersect iff an edge of one crosses the other). The estimator untangles
+// its bodies with it; the population builder's gate (tools/population) counts with it.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "bodyfit/measure.h"
+#include "bodyfit/mesh.h"
+#include "bodyfit/status.h"
+
+namespace bodyfit {
+
+// Ray o + s·d, s ∈ [0, sMax], against triangle (a, b, c): the parameter s of the hit, or −1.
+double rayTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double sMax,
+                   const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
+// Every pair (i < j) of triangles that share no vertex and intersect. With `ignoredTriangles`
+// (one flag per triangle), pairs of two ignored triangles are skipped.
+std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
+    const Mesh& mesh, const std::vector<bool>* ignoredTriangles = nullptr);
+
+// The vertices where a body's self-contact is not body shape, so intersection checks leave them
+// out: MakeHuman's own creases fold and touch there on the default body already (toes: 40
+// triangle pairs; nostrils and eyes: 10; ears and eyelids flip under the default macros). Head =
+// above neck_front, feet = below ankle_narrow_l, hands = arm vertices below stylion_l, on the
+// template. InvalidArgument when the set lacks those landmarks or an arm vertex is out of range.
+Result<std::vector<bool>> contactExemptVertices(const Mesh& templateMesh,
+                                                const MeasurementSet& set);
+
+// One flag per triangle: all three of its vertices are flagged.
+std::vector<bool> trianglesWithAllVertices(const Mesh& mesh, const std::vector<bool>& vertices);
+
+}  // namespace bodyfit

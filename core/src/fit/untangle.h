@@ -1,0 +1,45 @@
+// Untangling: where a body passes through itself (a breast into the chest wall, the folds behind
+// the armpits, the thighs), push the two sheets apart. The population's bodies have no such
+// intersections (tools/population drops them), but the model's linear span does not know about
+// contact: stage 1 and stage 2 move a fold's two sides independently and can cross them by a
+// millimetre or two (eval: 7 of 200 held-out female bodies). Measurements are taken afterwards.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "bodyfit/mesh.h"
+
+namespace bodyfit::fit {
+
+struct UntangleOptions {
+  int maxIterations = 20;
+  double clearanceMm = 0.5;  // left between the sheets
+  int smoothingRings = 6;    // the push fades over this many edge rings around it
+};
+
+struct UntangleReport {
+  std::size_t pairsBefore = 0, pairsAfter = 0;  // intersecting triangle pairs
+  int iterations = 0;
+  double maxMoveMm = 0;  // largest total displacement of a vertex
+};
+
+class Untangler {
+ public:
+  // `exemptTriangles`: one flag per triangle of the template, left out of the test (see
+  // contactExemptVertices in bodyfit/self_intersection.h).
+  Untangler(const Mesh& templateMesh, std::vector<bool> exemptTriangles);
+
+  // Pushes the intersecting sheets of `body` (the template's topology) apart in place. Each
+  // iteration moves every vertex of an intersecting triangle that lies behind the other
+  // triangle's plane out along that plane's normal, half the depth plus the clearance (the other
+  // sheet takes the other half), and fades the move over the surrounding rings so the surface
+  // stays smooth; then tests again.
+  UntangleReport untangle(Mesh& body, const UntangleOptions& options = {}) const;
+
+ private:
+  std::vector<std::vector<uint32_t>> neighbours_;  // per vertex, by shared edge
+  std::vector<bool> exempt_;                       // per triangle
+};
+
+}  // namespace bodyfit::fit

@@ -1,0 +1,179 @@
+// The self-intersection test: see bodyfit/self_intersection.h.
+#include "bodyfit/self_intersection.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace bodyfit {
+namespace {
+
+using Eigen::Vector3d;
+
+struct Box {
+  Vector3d min, max;
+};
+
+// True when every vertex of `t` lies strictly on one side of the plane of `u`: then no edge of
+// either can cross the other (an edge of u lies in that plane, which t does not reach).
+bool strictlyOnOneSide(const std::array<Vector3d, 3>& t, const std::array<Vector3d, 3>& u) {
+  const Vector3d n = (u[1] - u[0]).cross(u[2] - u[0]);
+  const double d0 = n.dot(t[0] - u[0]), d1 = n.dot(t[1] - u[0]), d2 = n.dot(t[2] - u[0]);
+  return (d0 > 0 && d1 > 0 && d2 > 0) || (d0 < 0 && d1 < 0 && d2 < 0);
+}
+
+bool trianglesIntersect(const std::array<Vector3d, 3>& t, const std::array<Vector3d, 3>& u) {
+  // Most candidate pairs are near neighbours on the surface: the plane test rejects them cheaply.
+  if (strictlyOnOneSide(t, u) || strictlyOnOneSide(u, t)) return false;
+  for (int k = 0; k < 3; ++k) {
+    const Vector3d& a = t[k];
+    const Vector3d d = t[(k + 1) % 3] - a;
+    if (rayTriangle(a, d, 1.0, u[0], u[1], u[2]) >= 0) return true;
+  }
+  for (int k = 0; k < 3; ++k) {
+    const Vector3d& a = u[k];
+    const Vector3d d = u[(k + 1) % 3] - a;
+    if (rayTriangle(a, d, 1.0, t[0], t[1], t[2]) >= 0) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+double rayTriangle(const Vector3d& o, const Vector3d& d, double sMax, const Vector3d& a,
+                   const Vector3d& b, const Vector3d& c) {
+  const Vector3d e1 = b - a, e2 = c - a;
+  const Vector3d p = d.cross(e2);
+  const double det = e1.dot(p);
+  if (std::abs(det) < 1e-12 * e1.squaredNorm() * d.norm()) return -1;  // parallel or degenerate
+  const double inv = 1 / det;
+  const Vector3d t = o - a;
+  const double u = t.dot(p) * inv;
+  if (u < 0 || u > 1) return -1;
+  const Vector3d q = t.cross(e1);
+  const double v = d.dot(q) * inv;
+  if (v < 0 || u + v > 1) return -1;
+  const double s = e2.dot(q) * inv;
+  return (s >= 0 && s <= sMax) ? s : -1;
+}
+
+std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
+    const Mesh& mesh, const std::vector<bool>* ignored) {
+  std::vector<std::pair<uint32_t, uint32_t>> out;
+  const std::size_t triangles = mesh.triangleCount();
+  if (triangles == 0) return out;
+  std::vector<Vector3d> p(mesh.vertexCount());
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] = mesh.vertex(i);
+
+  const auto& idx = mesh.indices;
+  std::vector<Box> boxes(triangles);
+  Box all{Vector3d::Constant(std::numeric_limits<double>::infinity()),
+          Vector3d::Constant(-std::numeric_limits<double>::infinity())};
+  double edgeSum = 0;
+  for (std::size_t f = 0; f < triangles; ++f) {
+    const Vector3d &a = p[idx[3 * f]], &b = p[idx[3 * f + 1]], &c = p[idx[3 * f + 2]];
+    boxes[f] = {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
+    all.min = all.min.cwiseMin(boxes[f].min);
+    all.max = all.max.cwiseMax(boxes[f].max);
+    edgeSum += (b - a).norm() + (c - b).norm() + (a - c).norm();
+  }
+  // Cells of about two mean edge lengths: few triangles per cell, few cells per triangle.
+  double cell = std::max(2 * edgeSum / (3.0 * triangles), 1e-9);
+  const Vector3d extent = all.max - all.min;
+  while ((std::floor(extent.x() / cell) + 1) * (std::floor(extent.y() / cell) + 1) *
+             (std::floor(extent.z() / cell) + 1) >
+         4e6)
+    cell *= 1.5;
+  const std::array<long, 3> dims = {static_cast<long>(extent.x() / cell) + 1,
+                                    static_cast<long>(extent.y() / cell) + 1,
+                                    static_cast<long>(extent.z() / cell) + 1};
+  auto coord = [&](double v, int axis) {
+    return std::clamp(static_cast<long>((v - all.min[axis]) / cell), 0L, dims[axis] - 1);
+  };
+  auto cellIndex = [&](long x, long y, long z) { return (z * dims[1] + y) * dims[0] + x; };
+  // Counting sort of (cell, triangle) into CSR.
+  const std::size_t cellCount = static_cast<std::size_t>(dims[0] * dims[1] * dims[2]);
+  std::vector<uint32_t> start(cellCount + 1, 0);
+  auto forCells = [&](const Box& b, auto&& fn) {
+    for (long z = coord(b.min.z(), 2); z <= coord(b.max.z(), 2); ++z)
+      for (long y = coord(b.min.y(), 1); y <= coord(b.max.y(), 1); ++y)
+        for (long x = coord(b.min.x(), 0); x <= coord(b.max.x(), 0); ++x) fn(cellIndex(x, y, z));
+  };
+  for (std::size_t f = 0; f < triangles; ++f) forCells(boxes[f], [&](long c) { ++start[c + 1]; });
+  for (std::size_t c = 0; c < cellCount; ++c) start[c + 1] += start[c];
+  std::vector<uint32_t> fill(start.begin(), start.end() - 1), items(start.back());
+  for (std::size_t f = 0; f < triangles; ++f)
+    forCells(boxes[f], [&](long c) { items[fill[c]++] = static_cast<uint32_t>(f); });
+
+  for (long z = 0; z < dims[2]; ++z)
+    for (long y = 0; y < dims[1]; ++y)
+      for (long x = 0; x < dims[0]; ++x) {
+        const long c = cellIndex(x, y, z);
+        for (uint32_t a = start[c]; a < start[c + 1]; ++a)
+          for (uint32_t b = a + 1; b < start[c + 1]; ++b) {
+            const uint32_t i = items[a], j = items[b];
+            if (ignored && (*ignored)[i] && (*ignored)[j]) continue;
+            const Box& bi = boxes[i];
+            const Box& bj = boxes[j];
+            const Vector3d lo = bi.min.cwiseMax(bj.min), hi = bi.max.cwiseMin(bj.max);
+            if ((lo.array() > hi.array()).any()) continue;
+            // Test each pair once: in the cell holding the low corner of the boxes' overlap.
+            if (coord(lo.x(), 0) != x || coord(lo.y(), 1) != y || coord(lo.z(), 2) != z) continue;
+            const uint32_t* ti = &idx[3 * i];
+            const uint32_t* tj = &idx[3 * j];
+            bool shared = false;
+            for (int u = 0; u < 3; ++u)
+              for (int v = 0; v < 3; ++v) shared |= ti[u] == tj[v];
+            if (shared) continue;
+            if (trianglesIntersect({p[ti[0]], p[ti[1]], p[ti[2]]},
+                                   {p[tj[0]], p[tj[1]], p[tj[2]]})) {
+              out.emplace_back(std::min(i, j), std::max(i, j));
+            }
+          }
+      }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+Result<std::vector<bool>> contactExemptVertices(const Mesh& templateMesh,
+                                                const MeasurementSet& set) {
+  const std::size_t n = templateMesh.vertexCount();
+  std::vector<bool> arm(n, false);
+  for (uint32_t v : set.armVertices) {
+    if (v >= n)
+      return Status(ErrorCode::kInvalidArgument,
+                    "self-intersection: arm vertex " + std::to_string(v) + " out of range");
+    arm[v] = true;
+  }
+  auto landmarkY = [&](const char* name, double& y) {
+    for (const Landmark& l : set.landmarks)
+      if (l.name == name) {
+        y = landmarkPoint(l, templateMesh).y();
+        return true;
+      }
+    return false;
+  };
+  double headY = 0, footY = 0, handY = 0;
+  if (!landmarkY("neck_front", headY) || !landmarkY("ankle_narrow_l", footY) ||
+      !landmarkY("stylion_l", handY))
+    return Status(ErrorCode::kInvalidArgument,
+                  "self-intersection: the measurement set lacks neck_front / ankle_narrow_l / "
+                  "stylion_l");
+  std::vector<bool> exempt(n, false);
+  for (std::size_t v = 0; v < n; ++v) {
+    const double y = templateMesh.vertex(v).y();
+    exempt[v] = y > headY || y < footY || (arm[v] && y < handY);
+  }
+  return exempt;
+}
+
+std::vector<bool> trianglesWithAllVertices(const Mesh& mesh, const std::vector<bool>& vertices) {
+  std::vector<bool> out(mesh.triangleCount(), false);
+  for (std::size_t f = 0; f < out.size(); ++f)
+    out[f] = vertices[mesh.indices[3 * f]] && vertices[mesh.indices[3 * f + 1]] &&
+             vertices[mesh.indices[3 * f + 2]];
+  return out;
+}
+
+}  // namespace bodyfit
