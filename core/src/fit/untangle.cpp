@@ -10,18 +10,26 @@ namespace bodyfit::fit {
 using Eigen::Vector3d;
 
 Untangler::Untangler(const Mesh& templateMesh, std::vector<bool> exemptTriangles)
-    : neighbours_(templateMesh.vertexCount()), exempt_(std::move(exemptTriangles)) {
+    : exempt_(std::move(exemptTriangles)) {
+  // Vertex adjacency as CSR: one allocation, not one vector per vertex (a first load in wasm
+  // pays for every allocation).
   const auto& idx = templateMesh.indices;
+  const std::size_t n = templateMesh.vertexCount();
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  edges.reserve(idx.size() * 2);
   for (std::size_t f = 0; f < templateMesh.triangleCount(); ++f)
     for (int k = 0; k < 3; ++k) {
       const uint32_t a = idx[3 * f + k], b = idx[3 * f + (k + 1) % 3];
-      neighbours_[a].push_back(b);
-      neighbours_[b].push_back(a);
+      edges.emplace_back(a, b);
+      edges.emplace_back(b, a);
     }
-  for (auto& n : neighbours_) {
-    std::sort(n.begin(), n.end());
-    n.erase(std::unique(n.begin(), n.end()), n.end());
-  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  neighbourStart_.assign(n + 1, 0);
+  for (const auto& e : edges) ++neighbourStart_[e.first + 1];
+  for (std::size_t v = 0; v < n; ++v) neighbourStart_[v + 1] += neighbourStart_[v];
+  neighbours_.reserve(edges.size());
+  for (const auto& e : edges) neighbours_.push_back(e.second);
 }
 
 UntangleReport Untangler::untangle(Mesh& body, const UntangleOptions& options) const {
@@ -65,8 +73,10 @@ UntangleReport Untangler::untangle(Mesh& body, const UntangleOptions& options) c
         if (seed[v]) continue;
         Vector3d sum = Vector3d::Zero();
         int count = 0;
-        for (uint32_t u : neighbours_[v])
+        for (uint32_t k = neighbourStart_[v]; k < neighbourStart_[v + 1]; ++k) {
+          const uint32_t u = neighbours_[k];
           if (faded[u].squaredNorm() > 0) sum += faded[u], ++count;
+        }
         if (count > 0) next[v] = 0.5 * sum / count;
       }
       faded = std::move(next);

@@ -38,8 +38,9 @@ class Untangler {
   UntangleReport untangle(Mesh& body, const UntangleOptions& options = {}) const;
 
  private:
-  std::vector<std::vector<uint32_t>> neighbours_;  // per vertex, by shared edge
-  std::vector<bool> exempt_;                       // per triangle
+  // Vertices sharing an edge with v: neighbours_[neighbourStart_[v] .. neighbourStart_[v + 1]).
+  std::vector<uint32_t> neighbourStart_, neighbours_;
+  std::vector<bool> exempt_;  // per triangle
 };
 
 }  // namespace bodyfit::fit
