@@ -39,6 +39,9 @@ TEST(SelfIntersection, CrossingTrianglesAreAPairSeparatedOrTouchingAtAVertexAreN
   const std::vector<bool> both = {true, true}, one = {true, false};
   EXPECT_TRUE(intersectingTrianglePairs(crossing, &both).empty());
   EXPECT_EQ(intersectingTrianglePairs(crossing, &one).size(), 1u);
+  // Among a subset: only pairs of two listed triangles.
+  EXPECT_EQ(intersectingTrianglePairsAmong(crossing, {0, 1}).size(), 1u);
+  EXPECT_TRUE(intersectingTrianglePairsAmong(crossing, {1}).empty());
 }
 
 // Two n × n grids of 10 mm squares: the lower one at z = 0 facing up, the upper one at z = gap

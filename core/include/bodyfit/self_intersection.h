@@ -25,6 +25,11 @@ double rayTriangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double sM
 std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
     const Mesh& mesh, const std::vector<bool>* ignoredTriangles = nullptr);
 
+// The same among `triangles` only (ids; the rest of the mesh is not looked at): several times
+// faster when they are a small part of it (the body without its dense head, hands and feet).
+std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairsAmong(
+    const Mesh& mesh, const std::vector<uint32_t>& triangles);
+
 // The vertices where a body's self-contact is not body shape, so intersection checks leave them
 // out: MakeHuman's own creases fold and touch there on the default body already (toes: 40
 // triangle pairs; nostrils and eyes: 10; ears and eyelids flip under the default macros). Head =

@@ -9,8 +9,9 @@ namespace bodyfit::fit {
 
 using Eigen::Vector3d;
 
-Untangler::Untangler(const Mesh& templateMesh, std::vector<bool> exemptTriangles)
-    : exempt_(std::move(exemptTriangles)) {
+Untangler::Untangler(const Mesh& templateMesh, std::vector<bool> exemptTriangles) {
+  for (uint32_t f = 0; f < exemptTriangles.size(); ++f)
+    if (!exemptTriangles[f]) checked_.push_back(f);
   // Vertex adjacency as CSR: one allocation, not one vector per vertex (a first load in wasm
   // pays for every allocation).
   const auto& idx = templateMesh.indices;
@@ -36,7 +37,7 @@ UntangleReport Untangler::untangle(Mesh& body, const UntangleOptions& options) c
   UntangleReport report;
   const std::size_t n = body.vertexCount();
   const auto& idx = body.indices;
-  std::vector<std::pair<uint32_t, uint32_t>> pairs = intersectingTrianglePairs(body, &exempt_);
+  std::vector<std::pair<uint32_t, uint32_t>> pairs = intersectingTrianglePairsAmong(body, checked_);
   report.pairsBefore = pairs.size();
   const Mesh original = pairs.empty() ? Mesh{} : body;
   std::vector<Vector3d> push(n), faded(n);
@@ -88,7 +89,7 @@ UntangleReport Untangler::untangle(Mesh& body, const UntangleOptions& options) c
       for (int c = 0; c < 3; ++c)
         trial.positions[3 * v + c] += static_cast<float>(step * faded[v][c]);
     std::vector<std::pair<uint32_t, uint32_t>> trialPairs =
-        intersectingTrianglePairs(trial, &exempt_);
+        intersectingTrianglePairsAmong(trial, checked_);
     if (trialPairs.size() < pairs.size()) {
       body = std::move(trial);
       pairs = std::move(trialPairs);

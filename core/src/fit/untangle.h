@@ -40,7 +40,9 @@ class Untangler {
  private:
   // Vertices sharing an edge with v: neighbours_[neighbourStart_[v] .. neighbourStart_[v + 1]).
   std::vector<uint32_t> neighbourStart_, neighbours_;
-  std::vector<bool> exempt_;  // per triangle
+  // The triangles tested: those with a vertex outside the head, hands and feet (27 % of the
+  // body's). Contact between a tested and an exempt triangle (a hand on the hip) is not untangled.
+  std::vector<uint32_t> checked_;
 };
 
 }  // namespace bodyfit::fit

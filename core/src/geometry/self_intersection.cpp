@@ -58,20 +58,23 @@ double rayTriangle(const Vector3d& o, const Vector3d& d, double sMax, const Vect
   return (s >= 0 && s <= sMax) ? s : -1;
 }
 
-std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
-    const Mesh& mesh, const std::vector<bool>* ignored) {
+namespace {
+
+// The pairs among the triangles `tris` (ids into mesh), skipping pairs of two `ignored` ones.
+std::vector<std::pair<uint32_t, uint32_t>> pairsAmong(const Mesh& mesh,
+                                                      const std::vector<uint32_t>& tris,
+                                                      const std::vector<bool>* ignored) {
   std::vector<std::pair<uint32_t, uint32_t>> out;
-  const std::size_t triangles = mesh.triangleCount();
-  if (triangles == 0) return out;
+  if (tris.empty()) return out;
   std::vector<Vector3d> p(mesh.vertexCount());
   for (std::size_t i = 0; i < p.size(); ++i) p[i] = mesh.vertex(i);
 
   const auto& idx = mesh.indices;
-  std::vector<Box> boxes(triangles);
+  std::vector<Box> boxes(mesh.triangleCount());
   Box all{Vector3d::Constant(std::numeric_limits<double>::infinity()),
           Vector3d::Constant(-std::numeric_limits<double>::infinity())};
   double edgeSum = 0;
-  for (std::size_t f = 0; f < triangles; ++f) {
+  for (uint32_t f : tris) {
     const Vector3d &a = p[idx[3 * f]], &b = p[idx[3 * f + 1]], &c = p[idx[3 * f + 2]];
     boxes[f] = {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
     all.min = all.min.cwiseMin(boxes[f].min);
@@ -79,7 +82,7 @@ std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
     edgeSum += (b - a).norm() + (c - b).norm() + (a - c).norm();
   }
   // Cells of about two mean edge lengths: few triangles per cell, few cells per triangle.
-  double cell = std::max(2 * edgeSum / (3.0 * triangles), 1e-9);
+  double cell = std::max(2 * edgeSum / (3.0 * static_cast<double>(tris.size())), 1e-9);
   const Vector3d extent = all.max - all.min;
   while ((std::floor(extent.x() / cell) + 1) * (std::floor(extent.y() / cell) + 1) *
              (std::floor(extent.z() / cell) + 1) >
@@ -100,11 +103,10 @@ std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
       for (long y = coord(b.min.y(), 1); y <= coord(b.max.y(), 1); ++y)
         for (long x = coord(b.min.x(), 0); x <= coord(b.max.x(), 0); ++x) fn(cellIndex(x, y, z));
   };
-  for (std::size_t f = 0; f < triangles; ++f) forCells(boxes[f], [&](long c) { ++start[c + 1]; });
+  for (uint32_t f : tris) forCells(boxes[f], [&](long c) { ++start[c + 1]; });
   for (std::size_t c = 0; c < cellCount; ++c) start[c + 1] += start[c];
   std::vector<uint32_t> fill(start.begin(), start.end() - 1), items(start.back());
-  for (std::size_t f = 0; f < triangles; ++f)
-    forCells(boxes[f], [&](long c) { items[fill[c]++] = static_cast<uint32_t>(f); });
+  for (uint32_t f : tris) forCells(boxes[f], [&](long c) { items[fill[c]++] = f; });
 
   for (long z = 0; z < dims[2]; ++z)
     for (long y = 0; y < dims[1]; ++y)
@@ -134,6 +136,20 @@ std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
       }
   std::sort(out.begin(), out.end());
   return out;
+}
+
+}  // namespace
+
+std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
+    const Mesh& mesh, const std::vector<bool>* ignoredTriangles) {
+  std::vector<uint32_t> all(mesh.triangleCount());
+  for (uint32_t f = 0; f < all.size(); ++f) all[f] = f;
+  return pairsAmong(mesh, all, ignoredTriangles);
+}
+
+std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairsAmong(
+    const Mesh& mesh, const std::vector<uint32_t>& triangles) {
+  return pairsAmong(mesh, triangles, nullptr);
 }
 
 Result<std::vector<bool>> contactExemptVertices(const Mesh& templateMesh,
