@@ -70,15 +70,16 @@ std::vector<std::pair<uint32_t, uint32_t>> pairsAmong(const Mesh& mesh,
   for (std::size_t i = 0; i < p.size(); ++i) p[i] = mesh.vertex(i);
 
   const auto& idx = mesh.indices;
-  std::vector<Box> boxes(mesh.triangleCount());
+  std::vector<Box> boxes(tris.size());  // by position in `tris`
   Box all{Vector3d::Constant(std::numeric_limits<double>::infinity()),
           Vector3d::Constant(-std::numeric_limits<double>::infinity())};
   double edgeSum = 0;
-  for (uint32_t f : tris) {
+  for (std::size_t k = 0; k < tris.size(); ++k) {
+    const uint32_t f = tris[k];
     const Vector3d &a = p[idx[3 * f]], &b = p[idx[3 * f + 1]], &c = p[idx[3 * f + 2]];
-    boxes[f] = {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
-    all.min = all.min.cwiseMin(boxes[f].min);
-    all.max = all.max.cwiseMax(boxes[f].max);
+    boxes[k] = {a.cwiseMin(b).cwiseMin(c), a.cwiseMax(b).cwiseMax(c)};
+    all.min = all.min.cwiseMin(boxes[k].min);
+    all.max = all.max.cwiseMax(boxes[k].max);
     edgeSum += (b - a).norm() + (c - b).norm() + (a - c).norm();
   }
   // Cells of about two mean edge lengths: few triangles per cell, few cells per triangle.
@@ -103,10 +104,11 @@ std::vector<std::pair<uint32_t, uint32_t>> pairsAmong(const Mesh& mesh,
       for (long y = coord(b.min.y(), 1); y <= coord(b.max.y(), 1); ++y)
         for (long x = coord(b.min.x(), 0); x <= coord(b.max.x(), 0); ++x) fn(cellIndex(x, y, z));
   };
-  for (uint32_t f : tris) forCells(boxes[f], [&](long c) { ++start[c + 1]; });
+  for (std::size_t k = 0; k < tris.size(); ++k) forCells(boxes[k], [&](long c) { ++start[c + 1]; });
   for (std::size_t c = 0; c < cellCount; ++c) start[c + 1] += start[c];
   std::vector<uint32_t> fill(start.begin(), start.end() - 1), items(start.back());
-  for (uint32_t f : tris) forCells(boxes[f], [&](long c) { items[fill[c]++] = f; });
+  for (std::size_t k = 0; k < tris.size(); ++k)
+    forCells(boxes[k], [&](long c) { items[fill[c]++] = static_cast<uint32_t>(k); });
 
   for (long z = 0; z < dims[2]; ++z)
     for (long y = 0; y < dims[1]; ++y)
@@ -114,10 +116,10 @@ std::vector<std::pair<uint32_t, uint32_t>> pairsAmong(const Mesh& mesh,
         const long c = cellIndex(x, y, z);
         for (uint32_t a = start[c]; a < start[c + 1]; ++a)
           for (uint32_t b = a + 1; b < start[c + 1]; ++b) {
-            const uint32_t i = items[a], j = items[b];
+            const Box& bi = boxes[items[a]];
+            const Box& bj = boxes[items[b]];
+            const uint32_t i = tris[items[a]], j = tris[items[b]];
             if (ignored && (*ignored)[i] && (*ignored)[j]) continue;
-            const Box& bi = boxes[i];
-            const Box& bj = boxes[j];
             const Vector3d lo = bi.min.cwiseMax(bj.min), hi = bi.max.cwiseMin(bj.max);
             if ((lo.array() > hi.array()).any()) continue;
             // Test each pair once: in the cell holding the low corner of the boxes' overlap.
