@@ -37,6 +37,7 @@ export class Viewer {
     // (headless Chromium, 2 cores). There the body gets neither; a soft contact shadow stands in.
     this.software = isSoftwareRenderer(this.renderer);
     if (!this.software) {
+      this.renderer.forceContextLoss(); // free the probe's context now, not at garbage collection
       this.renderer.dispose();
       this.renderer = createRenderer({ antialias: true });
     }
