@@ -7,12 +7,8 @@
 // "First body" is the page's own `painted` milestone: the first estimated body has been drawn
 // and composited. Prints the median and range of each case, and the median milestones.
 // Usage: node bench/first_body.mjs [runs per case, default 5]
-import { chromium } from "playwright-core";
-import fs from "node:fs";
 import os from "node:os";
-import path from "node:path";
-import { kChromiumArgs, kDistDir, kViewport } from "../tests/web/helpers.mjs";
-import { startServer } from "../tools/serve.mjs";
+import { startBrowser } from "../tests/web/helpers.mjs";
 
 const runs = Number(process.argv[2] ?? 5);
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
@@ -28,23 +24,6 @@ async function firstBody(context, url) {
   }
 }
 
-async function launch() {
-  const profile = fs.mkdtempSync(path.join(os.tmpdir(), "bodyfit-bench-"));
-  const context = await chromium.launchPersistentContext(profile, {
-    executablePath: "/usr/bin/chromium",
-    headless: true,
-    args: kChromiumArgs,
-    viewport: kViewport,
-  });
-  return {
-    context,
-    async close() {
-      await context.close();
-      fs.rmSync(profile, { recursive: true, force: true });
-    },
-  };
-}
-
 function report(name, samples) {
   const painted = samples.map((m) => m.painted);
   const keys = Object.keys(samples[0]);
@@ -55,25 +34,17 @@ function report(name, samples) {
   );
 }
 
-if (!fs.existsSync(path.join(kDistDir, "index.html"))) {
-  console.error(`${kDistDir}/index.html not found: run \`npm run build\` first`);
-  process.exit(1);
-}
-const server = await startServer({ dir: kDistDir, port: 0 });
+// Each run: a new browser with a new profile, serving dist/ (the browser tests' own set-up).
 const cases = { "first visit": [], "return visit": [] };
-try {
-  for (let i = 0; i < runs; i++) {
-    const browser = await launch();
-    try {
-      cases["first visit"].push(await firstBody(browser.context, server.url));
-      for (let j = 0; j < 2; j++)
-        cases["return visit"].push(await firstBody(browser.context, server.url));
-    } finally {
-      await browser.close();
-    }
+for (let i = 0; i < runs; i++) {
+  const browser = await startBrowser();
+  try {
+    const url = browser.server.url;
+    cases["first visit"].push(await firstBody(browser.context, url));
+    for (let j = 0; j < 2; j++) cases["return visit"].push(await firstBody(browser.context, url));
+  } finally {
+    await browser.close();
   }
-} finally {
-  await server.close();
 }
 console.log(
   `first body on screen, ms from navigation start (${os.cpus().length} cores, SwiftShader)`,

@@ -16,7 +16,7 @@ export const kResultsDir = path.join(kRepoRoot, "test-results");
 export const kReadyTimeoutMs = 90_000; // SwiftShader compiles shaders slowly on a shared machine
 export const kViewport = { width: 1280, height: 800 };
 // Exactly the flags of docs TOOLCHAIN.md, "Headless browser tests".
-export const kChromiumArgs = [
+const kChromiumArgs = [
   "--no-sandbox",
   "--disable-gpu",
   "--disable-quic",
@@ -153,23 +153,40 @@ export function shootPage(page, name) {
 }
 
 /**
+ * A blank page with `window.decodePng(base64)` → ImageData: the pixel helpers below decode their
+ * PNGs there and analyse them in the page (no PNG decoder is needed in node).
+ */
+async function pngPage(context) {
+  const page = await context.newPage();
+  const install = page.evaluate(() => {
+    window.decodePng = async (b64) => {
+      const img = new Image();
+      img.src = `data:image/png;base64,${b64}`;
+      await img.decode();
+      const canvas = document.createElement("canvas");
+      Object.assign(canvas, { width: img.width, height: img.height });
+      const ctx = canvas.getContext("2d", { willReadFrequently: true });
+      ctx.drawImage(img, 0, 0);
+      return ctx.getImageData(0, 0, img.width, img.height);
+    };
+  });
+  await install.catch(async (err) => {
+    await page.close();
+    throw err;
+  });
+  return page;
+}
+
+/**
  * Decodes a PNG in a blank page and classifies its pixels. Background, grid and shadow are
  * neutral greys and the tape lines blue; the body is a warm skin tone, so "body" = clearly
  * coloured (chroma) with red above blue.
  */
 export async function analysePng(context, png) {
-  const page = await context.newPage();
+  const page = await pngPage(context);
   try {
     return await page.evaluate(async (b64) => {
-      const img = new Image();
-      img.src = `data:image/png;base64,${b64}`;
-      await img.decode();
-      const { width, height } = img;
-      const canvas = document.createElement("canvas");
-      Object.assign(canvas, { width, height });
-      const ctx = canvas.getContext("2d", { willReadFrequently: true });
-      ctx.drawImage(img, 0, 0);
-      const { data } = ctx.getImageData(0, 0, width, height);
+      const { data, width, height } = await window.decodePng(b64);
       let body = 0;
       let sum = 0;
       let sumSq = 0;
@@ -206,25 +223,23 @@ export async function analysePng(context, png) {
   }
 }
 
-/** Mean luma of the (2·half+1)² patch around each [x, y] of `points` in a PNG. */
+/** Mean luma of the (2·half+1)² patch around each [x, y] of `points` in a PNG (inside it). */
 export async function lumaPatches(context, png, points, half = 4) {
-  const page = await context.newPage();
+  const page = await pngPage(context);
   try {
     return await page.evaluate(
       async ([b64, pts, h]) => {
-        const img = new Image();
-        img.src = `data:image/png;base64,${b64}`;
-        await img.decode();
-        const canvas = document.createElement("canvas");
-        Object.assign(canvas, { width: img.width, height: img.height });
-        const ctx = canvas.getContext("2d", { willReadFrequently: true });
-        ctx.drawImage(img, 0, 0);
-        return pts.map(([x, y]) => {
-          const { data } = ctx.getImageData(x - h, y - h, 2 * h + 1, 2 * h + 1);
+        const { data, width, height } = await window.decodePng(b64);
+        return pts.map(([cx, cy]) => {
           let sum = 0;
-          for (let i = 0; i < data.length; i += 4)
-            sum += 0.2126 * data[i] + 0.7152 * data[i + 1] + 0.0722 * data[i + 2];
-          return sum / (data.length / 4);
+          let n = 0;
+          for (let y = Math.max(0, cy - h); y <= Math.min(height - 1, cy + h); y++)
+            for (let x = Math.max(0, cx - h); x <= Math.min(width - 1, cx + h); x++) {
+              const i = 4 * (y * width + x);
+              sum += 0.2126 * data[i] + 0.7152 * data[i + 1] + 0.0722 * data[i + 2];
+              n++;
+            }
+          return sum / n;
         });
       },
       [png.toString("base64"), points, half],
@@ -236,21 +251,11 @@ export async function lumaPatches(context, png, points, half = 4) {
 
 /** Fraction of pixels that differ by more than `threshold` in any channel between two PNGs. */
 export async function pixelDifference(context, pngA, pngB, threshold = 16) {
-  const page = await context.newPage();
+  const page = await pngPage(context);
   try {
     return await page.evaluate(
       async ([a, b, t]) => {
-        const read = async (b64) => {
-          const img = new Image();
-          img.src = `data:image/png;base64,${b64}`;
-          await img.decode();
-          const canvas = document.createElement("canvas");
-          Object.assign(canvas, { width: img.width, height: img.height });
-          const ctx = canvas.getContext("2d", { willReadFrequently: true });
-          ctx.drawImage(img, 0, 0);
-          return ctx.getImageData(0, 0, img.width, img.height);
-        };
-        const [x, y] = [await read(a), await read(b)];
+        const [x, y] = [await window.decodePng(a), await window.decodePng(b)];
         if (x.width !== y.width || x.height !== y.height) return 1;
         let differ = 0;
         for (let i = 0; i < x.data.length; i += 4) {
