@@ -133,7 +133,7 @@ export class Viewer {
     this.resizeObserver.observe(this.container);
     window.addEventListener("resize", this.onWindowResize);
     this.onWindowResize();
-    this.compiled = this.renderer.compileAsync(this.scene, this.camera).catch((err) => {
+    this.renderer.compileAsync(this.scene, this.camera).catch((err) => {
       console.warn("bodyfit: shaders compile on the first frame instead:", err);
     });
     this.renderer.setAnimationLoop(this.animate);

@@ -5,7 +5,9 @@
 // millimetre or two (eval: 7 of 200 held-out female bodies). Measurements are taken afterwards.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "bodyfit/mesh.h"
@@ -38,6 +40,11 @@ class Untangler {
   UntangleReport untangle(Mesh& body, const UntangleOptions& options = {}) const;
 
  private:
+  // One step's move of every vertex for these crossing pairs, faded over the rings around them.
+  std::vector<Eigen::Vector3d> pushApart(const Mesh& body,
+                                         const std::vector<std::pair<uint32_t, uint32_t>>& pairs,
+                                         const UntangleOptions& options) const;
+
   // Vertices sharing an edge with v: neighbours_[neighbourStart_[v] .. neighbourStart_[v + 1]).
   std::vector<uint32_t> neighbourStart_, neighbours_;
   // The triangles tested: those with a vertex outside the head, hands and feet (27 % of the
