@@ -99,6 +99,11 @@ struct Estimator::Impl {
   Mesh templateMesh;
   std::unique_ptr<Measurer> measurer;
   std::vector<double> allowance;  // per measurement (mm; kg for body_mass)
+  // The basis again, row-major and in float (half the memory of a double copy): stage 1's
+  // Jacobian reads it a vertex at a time. Float is enough for a search direction; every step is
+  // re-measured on the exact body.
+  using BasisRows = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  BasisRows basisRows;
   // Null when the model's definitions lack the landmarks that bound the head, hands and feet.
   std::unique_ptr<fit::Untangler> untangler;
 
@@ -131,6 +136,7 @@ Result<Estimator> Estimator::create(const ShapeModel& model) { return create(Sha
 Result<Estimator> Estimator::create(ShapeModel&& model) {
   auto impl = std::make_shared<Impl>(std::move(model));
   impl->templateMesh = impl->model.meanMesh();
+  impl->basisRows = impl->model.basis().cast<float>();
   BODYFIT_ASSIGN_OR_RETURN(Measurer measurer,
                            Measurer::create(impl->templateMesh, impl->model.definitions()));
   impl->measurer = std::make_unique<Measurer>(std::move(measurer));
@@ -202,6 +208,28 @@ class PcaEnergy {
   static constexpr double kWall = 100;
 };
 
+// J = G A for stage 1: row j is measurement given[j]'s sparse vertex gradient, over its
+// allowance, times the basis, summed over the basis rows it touches. Those rows come from the
+// row-major copy: a row of the column-major basis strides by 3V, and summing over them was a
+// third of stage 1's time.
+MatrixXd weightJacobian(const std::vector<MeasurementResult>& measured,
+                        const std::vector<int>& given, const std::vector<double>& allowance,
+                        const Estimator::Impl::BasisRows& rows) {
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jac =
+      Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(given.size()), rows.cols());
+  for (std::size_t j = 0; j < given.size(); ++j) {
+    const SparseGradient& g = measured[given[j]].gradient;
+    const double s = allowance[given[j]];
+    auto row = jac.row(static_cast<Eigen::Index>(j));
+    for (std::size_t e = 0; e < g.vertices.size(); ++e) {
+      const Eigen::Index base = 3 * static_cast<Eigen::Index>(g.vertices[e]);
+      for (int c = 0; c < 3; ++c)
+        if (g.d[e][c] != 0) row += (g.d[e][c] / s) * rows.row(base + c).cast<double>();
+    }
+  }
+  return jac;
+}
+
 // Stage 1 by Levenberg–Marquardt on the weights: residuals r_j = (m_j(Aw + μ) − t_j) / s_j,
 // the prior √γ w_k / σ_k, and (outside the trust region) the wall √c (r² − R²); normal equations
 // of size K, damped by ν·diag. A step is kept only if it lowers the energy (re-measured). Stops
@@ -233,31 +261,30 @@ int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
   double nu = 1e-3;
   int taken = 0;
   bool done = false;
+  // The current body's measurements with their gradients. A candidate step is measured with
+  // gradients too, so an accepted one is the next iteration's linearisation without measuring
+  // the same body twice (a gradient pass costs ~1.3× a plain one; a repeat costs 1×).
+  auto measured = impl.measurer->measureDetailed(model.reconstruct(w), true, false);
+  if (!measured.isOk()) {
+    failed = true;
+    return 0;
+  }
+  auto valuesOf = [](const std::vector<MeasurementResult>& results) {
+    std::vector<double> values(results.size());
+    for (std::size_t i = 0; i < values.size(); ++i) values[i] = results[i].value;
+    return values;
+  };
   for (int iteration = 0; iteration < options.pcaIterations && !done; ++iteration) {
-    auto measured = impl.measurer->measureDetailed(model.reconstruct(w), true, false);
-    if (!measured.isOk()) {
-      failed = taken == 0;
-      break;
-    }
-    std::vector<double> values(measured.value().size());
-    for (std::size_t i = 0; i < values.size(); ++i) values[i] = measured.value()[i].value;
-    const double energy = energyOf(w, values);
-    MatrixXd jac(static_cast<Eigen::Index>(m), k);
+    const double energy = energyOf(w, valuesOf(measured.value()));
     VectorXd res(static_cast<Eigen::Index>(m));
     double worst = 0;
     for (std::size_t j = 0; j < m; ++j) {
       const MeasurementResult& r = measured.value()[given[j]];
-      const double s = impl.allowance[given[j]];
-      res[static_cast<Eigen::Index>(j)] = (r.value - targets[j]) / s;
+      res[static_cast<Eigen::Index>(j)] = (r.value - targets[j]) / impl.allowance[given[j]];
       worst = std::max(worst, std::abs(res[static_cast<Eigen::Index>(j)]));
-      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(k);
-      for (std::size_t e = 0; e < r.gradient.vertices.size(); ++e) {
-        const Eigen::Index base = 3 * static_cast<Eigen::Index>(r.gradient.vertices[e]);
-        for (int c = 0; c < 3; ++c) row += (r.gradient.d[e][c] / s) * a.row(base + c);
-      }
-      jac.row(static_cast<Eigen::Index>(j)) = row;
     }
     if (worst <= 0.05) break;
+    const MatrixXd jac = weightJacobian(measured.value(), given, impl.allowance, impl.basisRows);
     MatrixXd h = jac.transpose() * jac;
     VectorXd g = jac.transpose() * res;
     h.diagonal() += gamma * invVar;
@@ -278,14 +305,16 @@ int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
         continue;
       }
       const VectorXd candidate = w + step;
-      auto values2 = impl.measurer->measure(model.reconstruct(candidate));
-      if (values2.isOk() && energyOf(candidate, values2.value()) < energy) {
-        const double drop = energy - energyOf(candidate, values2.value());
+      auto next = impl.measurer->measureDetailed(model.reconstruct(candidate), true, false);
+      const double candidateEnergy =
+          next.isOk() ? energyOf(candidate, valuesOf(next.value())) : energy;
+      if (candidateEnergy < energy) {
         w = candidate;
+        measured = std::move(next);
         nu = std::max(1e-7, nu / 3);
         accepted = true;
         ++taken;
-        done = drop < 1e-3 * energy;  // no longer worth a measurement
+        done = energy - candidateEnergy < 1e-3 * energy;  // no longer worth a measurement
       } else {
         nu *= 8;
       }

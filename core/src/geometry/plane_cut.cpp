@@ -28,9 +28,10 @@ constexpr uint8_t kUp[8] = {0, 2, 0, 2, 1, 1, 0, 0};
 // Per-thread buffers, so the ~15 cuts of a measurement pass allocate nothing proportional to the
 // mesh after the first (the wasm build is single-threaded; natively each thread gets its own).
 struct Scratch {
-  std::vector<double> distance;  // per vertex
-  std::vector<uint8_t> above;    // per vertex, 1 if distance >= 0
-  std::vector<uint8_t> visited;  // per face
+  std::vector<double> distance;    // per vertex
+  std::vector<uint8_t> above;      // per vertex, 1 if distance >= 0
+  std::vector<uint8_t> visited;    // per face
+  std::vector<uint32_t> crossing;  // faces with corners on both sides
 };
 
 Scratch& scratch() {
@@ -94,16 +95,39 @@ std::vector<CutLoop> cutLoops(const HalfedgeMesh& topology, const Mesh& mesh, co
   s.distance.resize(vertexCount);
   s.above.resize(vertexCount);
   s.visited.assign(faceCount, 0);
-  for (std::size_t v = 0; v < vertexCount; ++v) {
-    s.distance[v] = plane.signedDistance(mesh.vertex(v));
-    s.above[v] = s.distance[v] >= 0;
+  // Both passes run ~15 times per measurement pass over the whole mesh (most of measuring's
+  // time), so they read through local pointers: through the thread_local buffers the compiler
+  // reloaded the buffers' addresses on every iteration. The distance is signedDistance's, term by
+  // term, so a vertex on the plane still reads exactly 0.
+  {
+    const float* p = mesh.positions.data();
+    double* distance = s.distance.data();
+    uint8_t* above = s.above.data();
+    const double nx = plane.normal.x(), ny = plane.normal.y(), nz = plane.normal.z();
+    const double ox = plane.origin.x(), oy = plane.origin.y(), oz = plane.origin.z();
+    for (std::size_t v = 0; v < vertexCount; ++v, p += 3) {
+      const double d = nx * (p[0] - ox) + ny * (p[1] - oy) + nz * (p[2] - oz);
+      distance[v] = d;
+      above[v] = d >= 0;
+    }
+  }
+  // The faces the plane crosses (side mask neither 0 nor 7), in index order as the walks expect.
+  std::vector<uint32_t>& crossing = s.crossing;
+  crossing.clear();
+  {
+    const uint32_t* corner = mesh.indices.data();
+    const uint8_t* above = s.above.data();
+    for (uint32_t f = 0; f < faceCount; ++f, corner += 3) {
+      const unsigned m = above[corner[0]] + above[corner[1]] + above[corner[2]];
+      if (m != 0 && m != 3) crossing.push_back(f);
+    }
   }
 
   const Cutter cut(topology, mesh, s);
   std::vector<CutLoop> loops;
-  for (uint32_t f0 = 0; f0 < faceCount; ++f0) {
+  for (const uint32_t f0 : crossing) {
     const unsigned m0 = cut.mask(f0);
-    if (m0 == 0 || m0 == 7 || s.visited[f0]) continue;
+    if (s.visited[f0]) continue;
     CutLoop loop;
     loop.closed = false;
     const uint32_t entry = 3 * f0 + kDown[m0];
