@@ -9,6 +9,7 @@
 #include <malloc.h>
 
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -107,15 +108,17 @@ class Model {
  public:
   // {code, message}; on Ok the model is ready.
   val load(const val& bytes) {
-    const std::vector<uint8_t> data = emscripten::convertJSArrayToNumberVector<uint8_t>(bytes);
-    auto model = bodyfit::ShapeModel::fromBytes(data.data(), data.size());
+    const std::size_t size = bytes["length"].as<std::size_t>();
+    // Not convertJSArrayToNumberVector: its vector zero-fills the 3.5 MB before the copy, and a
+    // first load runs that fill in V8's baseline code.
+    const std::unique_ptr<uint8_t[]> data(new uint8_t[size]);
+    val(emscripten::typed_memory_view(size, data.get())).call<void>("set", bytes);
+    auto model = bodyfit::ShapeModel::fromBytes(data.get(), size);
     if (!model.isOk()) return statusObject(model.status());
-    auto explainer = bodyfit::Explainer::create(model.value());
-    if (!explainer.isOk()) return statusObject(explainer.status());
     auto estimator = bodyfit::Estimator::create(std::move(model).value());  // no 24 MB copy
     if (!estimator.isOk()) return statusObject(estimator.status());
     estimator_.emplace(std::move(estimator).value());
-    explainer_.emplace(std::move(explainer).value());
+    explainer_.emplace(bodyfit::Explainer::create(estimator_->measurer()));
     return okObject();
   }
 

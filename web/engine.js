@@ -28,6 +28,7 @@ export class Engine {
   constructor() {
     this.worker = null;
     this.models = new Map(); // sex → Promise<WorkerModel>
+    this.handedOver = new Map(); // sex → Promise<void>, see modelHandedOver
     this.sequence = 0;
     this.pending = 0;
     this.onRestart = null;
@@ -59,8 +60,24 @@ export class Engine {
       const loading = this.start().then(async (worker) => worker.loadModel(await bytes));
       loading.catch(() => this.models.delete(sex));
       this.models.set(sex, loading);
+      // The worker has both (the client posts the bytes within microtasks of this).
+      this.handedOver.set(
+        sex,
+        Promise.all([this.started, bytes]).then(
+          () => {},
+          () => {},
+        ),
+      );
     }
     return this.models.get(sex);
+  }
+
+  /**
+   * Resolves once the worker is running and the model's bytes have been passed to it (or that
+   * failed): from then on the worker loads the model without needing this thread.
+   */
+  modelHandedOver(sex) {
+    return this.handedOver.get(sex) ?? Promise.resolve();
   }
 
   /**
@@ -88,6 +105,7 @@ export class Engine {
     this.worker = null;
     this.started = null;
     this.models.clear();
+    this.handedOver.clear();
   }
 
   /**

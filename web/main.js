@@ -462,6 +462,7 @@ async function load() {
   );
   viewer ??= await createViewer();
   mark("viewer");
+  engine.modelHandedOver(state.sex).then(() => viewer.warmUp());
   useModel(await loadingModel);
   mark("model");
   if (!(link?.measurements && applyMeasurements(link.measurements, "link"))) {

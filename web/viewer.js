@@ -103,8 +103,8 @@ export class Viewer {
 
     // Until the first body arrives, a degenerate stand-in with the body's attributes and index type
     // (and a tape) is in the scene, so that every shader compiles while the model still loads
-    // (SwiftShader takes hundreds of ms). Nothing is drawn until then: compileAsync compiles
-    // without blocking the main thread, which must stay free to pass the worker's messages on.
+    // (SwiftShader takes hundreds of ms). compileAsync compiles without blocking the main
+    // thread, which must stay free to pass the worker's messages on; warmUp() then draws it once.
     this.hasBody = false;
     this.mesh = new THREE.Mesh(placeholderGeometry(), this.material);
     this.mesh.name = "body";
@@ -180,6 +180,17 @@ export class Viewer {
     this.render();
   }
 
+  /**
+   * Draws the stage once before the first body. A software rasteriser (SwiftShader) builds its
+   * draw routines at the first draw that uses them, ~0.5 s on 2 cores, which compileAsync does
+   * not cover; drawn early, that overlaps the model load instead of delaying the first body.
+   * The frame's read-back blocks this thread until it is done, so call it when the thread has
+   * nothing urgent to pass on (main.js: once the worker has the model).
+   */
+  warmUp() {
+    if (!this.hasBody) this.warmFrame = true;
+  }
+
   /** How the body is drawn, for the status of the page and its tests. */
   get rendering() {
     return {
@@ -243,6 +254,10 @@ export class Viewer {
 
   animate() {
     this.controls.update(); // damping; asks for a frame through the 'change' listener
+    if (this.warmFrame && !this.hasBody) {
+      this.warmFrame = false;
+      this.renderer.render(this.scene, this.camera); // not counted in framesDrawn: no body
+    }
     if (this.needsFrame && this.hasBody) {
       this.needsFrame = false;
       this.renderer.render(this.scene, this.camera);

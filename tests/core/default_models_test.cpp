@@ -39,6 +39,9 @@ TEST_P(DefaultModel, LoadsAndDescribesItself) {
   auto model = ShapeModel::fromBytes(bytes.value().data(), bytes.value().size());
   ASSERT_TRUE(model.isOk()) << model.status().toString();
   EXPECT_EQ(model.value().vertexCount(), 13380u);
+  // The loaded model keeps only the dequantised basis; writing it back re-derives the int16
+  // values from it, which must give the shipped file to the byte.
+  EXPECT_TRUE(model.value().toBytes() == bytes.value()) << "re-serialised model differs";
 
   const CliRun run = runCli("model-info --model " + path);
   ASSERT_EQ(run.exitCode, 0) << run.output;

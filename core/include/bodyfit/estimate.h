@@ -137,9 +137,10 @@ struct Estimate {
 };
 
 // Holds what every estimate with one model reuses: the measurement engine and the factored
-// smoothness prior of stage 2. Create once per model (tens of ms), then estimate many times;
-// thread-safe. The prior is factored by the first full estimate (~250 ms natively), so linear
-// and pca estimates never wait for it.
+// smoothness prior of stage 2. Create once per model (~10 ms natively), then estimate many
+// times; thread-safe. What only stages 1 and 2 need is built by the first estimate that runs
+// them (the prior, ~250 ms natively, by the first full one), so a linear estimate never waits
+// for it.
 class Estimator {
  public:
   static Result<Estimator> create(const ShapeModel& model);
@@ -153,6 +154,8 @@ class Estimator {
                             const EstimateOptions& options = {}) const;
 
   const ShapeModel& model() const;
+  // The measurement engine of the model's template, shared with every estimate.
+  const Measurer& measurer() const;
 
   struct Impl;
 

@@ -41,6 +41,9 @@ std::vector<float> vertexNormals(const Mesh& mesh);
 class Explainer {
  public:
   static Result<Explainer> create(const ShapeModel& model);
+  // The same from the model's measurer (Estimator::measurer), sharing its connectivity instead
+  // of building it again.
+  static Explainer create(const Measurer& measurer);
   // Values and explain geometry, in the model's measurement order; errors as
   // Measurer::measureDetailed (InvalidArgument for another topology, NoIntersection).
   Result<std::vector<MeasurementResult>> explain(const Mesh& body) const;

@@ -129,14 +129,17 @@ class ShapeModel {
  private:
   ShapeModel() = default;
   Parts parts_;
-  // The stored form of the basis (toBytes writes exactly these).
-  std::vector<int16_t> basisQuantised_;  // kInt16: K × 3V, column k contiguous
-  std::vector<float> basisScale_;        // kInt16: K
+  // kInt16: the per-column scales of the stored basis. The int16 values themselves are not kept:
+  // basis / scale gives them back exactly (an int16 times a float is exact in double), so
+  // toBytes re-derives them (quantisedBasis) and a loaded model holds 3 MB less.
+  std::vector<float> basisScale_;
 
   // Shared by fromParts and fromBytes (shape_model.cpp): the consistency checks, as a message
-  // (empty when consistent), and the dequantised basis from the stored form.
+  // (empty when consistent); the basis from its stored form (K × 3V little-endian int16, column
+  // k contiguous, any alignment: fromBytes reads the file's bytes in place); and that form.
   static std::string inconsistency(const Parts& parts);
-  void dequantiseBasis();
+  void dequantiseBasis(const uint8_t* int16Values);
+  std::vector<int16_t> quantisedBasis() const;
 };
 
 // Added to every ridge λ (standardised units) by the trainer and by conditioning alike, so the

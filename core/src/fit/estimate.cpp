@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include "bodyfit/measure.h"
@@ -93,42 +94,75 @@ Result<PlausibleRange> plausibleRange(const std::string& measurement) {
   return Status(ErrorCode::kInvalidArgument, "no plausible range for '" + measurement + "'");
 }
 
+namespace {
+
+// A part built on first use, once, thread-safe. What only the pca and full stages need is built
+// so, out of create(): a first (linear) body does not wait for it. In wasm a first load runs
+// V8's baseline code, where these builds cost most of a model load.
+template <typename T>
+class Lazy {
+ public:
+  template <typename Make>
+  const T& get(Make&& make) const {
+    std::call_once(once_, [&] {
+      value_.emplace(make());
+      ready_ = true;
+    });
+    return *value_;
+  }
+  bool ready() const { return ready_.load(); }
+
+ private:
+  mutable std::once_flag once_;
+  mutable std::optional<T> value_;
+  mutable std::atomic<bool> ready_{false};
+};
+
+}  // namespace
+
 struct Estimator::Impl {
   explicit Impl(ShapeModel m) : model(std::move(m)) {}
   ShapeModel model;
   Mesh templateMesh;
   std::unique_ptr<Measurer> measurer;
   std::vector<double> allowance;  // per measurement (mm; kg for body_mass)
+
   // The basis again, row-major and in float (half the memory of a double copy): stage 1's
   // Jacobian reads it a vertex at a time. Float is enough for a search direction; every step is
   // re-measured on the exact body.
   using BasisRows = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  BasisRows basisRows;
-  // Null when the model's definitions lack the landmarks that bound the head, hands and feet.
-  std::unique_ptr<fit::Untangler> untangler;
-
-  // Stage 2's factored smoothness prior, built by the first full estimate. It is most of what
-  // create() used to cost (measured 250 ms of 330 natively, more in wasm) and the linear and pca
-  // stages do not need it, so a first (linear) body does not wait for it. Thread-safe.
-  Result<const Refiner*> refiner() const {
-    std::call_once(refinerOnce, [this] {
-      auto created = Refiner::create(templateMesh, *measurer);
-      if (created.isOk())
-        refinerValue = std::make_unique<Refiner>(std::move(created).value());
-      else
-        refinerStatus = created.status();
-      refinerDone = true;
-    });
-    if (!refinerValue) return refinerStatus;
-    return static_cast<const Refiner*>(refinerValue.get());
+  const BasisRows& basisRows() const {
+    return basisRows_.get([&] { return BasisRows(model.basis().cast<float>()); });
   }
-  bool refinerReady() const { return refinerDone.load(); }
+
+  // Null when the model's definitions lack the landmarks that bound the head, hands and feet.
+  const fit::Untangler* untangler() const {
+    return untangler_
+        .get([&] {
+          std::unique_ptr<fit::Untangler> u;
+          auto exempt = contactExemptVertices(templateMesh, model.definitions());
+          if (exempt.isOk())
+            u = std::make_unique<fit::Untangler>(
+                templateMesh, trianglesWithAllVertices(templateMesh, exempt.value()));
+          return u;
+        })
+        .get();
+  }
+
+  // Stage 2's factored smoothness prior: most of what create() used to cost (measured 250 ms of
+  // 330 natively, more in wasm), and the linear and pca stages do not need it.
+  Result<const Refiner*> refiner() const {
+    const Result<Refiner>& r =
+        refiner_.get([&] { return Refiner::create(templateMesh, *measurer); });
+    if (!r.isOk()) return r.status();
+    return &r.value();
+  }
+  bool refinerReady() const { return refiner_.ready(); }
 
  private:
-  mutable std::once_flag refinerOnce;
-  mutable std::atomic<bool> refinerDone{false};
-  mutable std::unique_ptr<Refiner> refinerValue;
-  mutable Status refinerStatus = Status::ok();
+  Lazy<BasisRows> basisRows_;
+  Lazy<std::unique_ptr<fit::Untangler>> untangler_;
+  Lazy<Result<Refiner>> refiner_;
 };
 
 Result<Estimator> Estimator::create(const ShapeModel& model) { return create(ShapeModel(model)); }
@@ -136,20 +170,16 @@ Result<Estimator> Estimator::create(const ShapeModel& model) { return create(Sha
 Result<Estimator> Estimator::create(ShapeModel&& model) {
   auto impl = std::make_shared<Impl>(std::move(model));
   impl->templateMesh = impl->model.meanMesh();
-  impl->basisRows = impl->model.basis().cast<float>();
   BODYFIT_ASSIGN_OR_RETURN(Measurer measurer,
                            Measurer::create(impl->templateMesh, impl->model.definitions()));
   impl->measurer = std::make_unique<Measurer>(std::move(measurer));
   for (const MeasurementDefinition& d : impl->model.definitions().measurements)
     impl->allowance.push_back(d.allowanceMm > 0 ? d.allowanceMm : 1.0);
-  auto exempt = contactExemptVertices(impl->templateMesh, impl->model.definitions());
-  if (exempt.isOk())
-    impl->untangler = std::make_unique<fit::Untangler>(
-        impl->templateMesh, trianglesWithAllVertices(impl->templateMesh, exempt.value()));
   return Estimator(std::move(impl));
 }
 
 const ShapeModel& Estimator::model() const { return impl_->model; }
+const Measurer& Estimator::measurer() const { return *impl_->measurer; }
 
 namespace {
 
@@ -284,7 +314,7 @@ int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
       worst = std::max(worst, std::abs(res[static_cast<Eigen::Index>(j)]));
     }
     if (worst <= 0.05) break;
-    const MatrixXd jac = weightJacobian(measured.value(), given, impl.allowance, impl.basisRows);
+    const MatrixXd jac = weightJacobian(measured.value(), given, impl.allowance, impl.basisRows());
     MatrixXd h = jac.transpose() * jac;
     VectorXd g = jac.transpose() * res;
     h.diagonal() += gamma * invVar;
@@ -450,9 +480,10 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
   out.mesh = model.reconstruct(weights);
   // Untangles the last stage's body (not the linear one: the live path stays ~1 ms).
   auto untangle = [&] {
-    if (!options.untangle || !impl_->untangler) return;
+    const fit::Untangler* untangler = options.untangle ? impl_->untangler() : nullptr;
+    if (!untangler) return;
     Mesh untangled = out.mesh;
-    const fit::UntangleReport u = impl_->untangler->untangle(untangled);
+    const fit::UntangleReport u = untangler->untangle(untangled);
     out.intersectingPairsBefore = out.intersectingPairsAfter = u.pairsBefore;
     if (u.pairsBefore == 0) return;
     // The push can move a girth's plane onto another loop (a neck read 206 mm off on ANSUR II):

@@ -69,6 +69,10 @@ Result<Explainer> Explainer::create(const ShapeModel& model) {
   return Explainer(std::make_shared<const Measurer>(std::move(measurer)));
 }
 
+Explainer Explainer::create(const Measurer& measurer) {
+  return Explainer(std::make_shared<const Measurer>(measurer));
+}
+
 Result<std::vector<MeasurementResult>> Explainer::explain(const Mesh& body) const {
   return measurer_->measureDetailed(body, false, true);
 }

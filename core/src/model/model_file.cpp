@@ -269,7 +269,7 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   std::vector<float> mean(p.mean.data(), p.mean.data() + p.mean.size());
   arrays.push_back(makeArray("mean", Dtype::kF32, {v, 3}, mean));
   if (p.basisStorage == BasisStorage::kInt16) {
-    arrays.push_back(makeArray("basis", Dtype::kI16, {k, 3 * v}, basisQuantised_));
+    arrays.push_back(makeArray("basis", Dtype::kI16, {k, 3 * v}, quantisedBasis()));
     arrays.push_back(makeArray("basis_scale", Dtype::kF32, {k}, basisScale_));
   } else {
     const Eigen::MatrixXf basis = p.basis.cast<float>();  // column-major: direction k contiguous
@@ -502,7 +502,6 @@ Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) 
   p.mean = Eigen::Map<const Eigen::VectorXf>(mean.data(), static_cast<Eigen::Index>(mean.size()))
                .cast<double>();
   if (quantised) {
-    model.basisQuantised_ = readAs<int16_t>(base, *basisEntry);
     model.basisScale_ = readAs<float>(base, *entry({"basis_scale", Dtype::kF32, {}}));
     BODYFIT_RETURN_IF_ERROR(checkFinite(model.basisScale_, "basis_scale"));
     for (float s : model.basisScale_)
@@ -535,7 +534,7 @@ Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) 
     return formatError("measurement_names disagree with the definitions");
 
   model.parts_ = std::move(p);
-  if (quantised) model.dequantiseBasis();
+  if (quantised) model.dequantiseBasis(base + basisEntry->offset);
   if (std::string why = inconsistency(model.parts_); !why.empty()) return formatError(why);
   return model;
 }

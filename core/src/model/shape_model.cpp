@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <nlohmann/json.hpp>
 
 #include "bodyfit/model.h"
@@ -41,10 +42,17 @@ std::string ShapeModel::inconsistency(const Parts& p) {
   if (!p.mean.allFinite()) return "mean holds a non-finite value";
   if (k < 1) return "no components";
   if (p.basis.rows() != v3) return "basis has " + sizeText(p.basis.rows(), v3) + " rows";
-  if (!allFinite(p.basis)) return "basis holds a non-finite value";
-  for (Eigen::Index c = 0; c < k; ++c)
-    if (p.basis.col(c).cwiseAbs().maxCoeff() == 0)
-      return "basis column " + std::to_string(c) + " is zero";
+  // One plain pass (a first model load in wasm runs it in V8's baseline code, where Eigen's
+  // expression form took ~60 ns a value).
+  const double* value = p.basis.data();
+  for (Eigen::Index c = 0; c < k; ++c) {
+    bool nonZero = false;
+    for (Eigen::Index r = 0; r < v3; ++r, ++value) {
+      if (!std::isfinite(*value)) return "basis holds a non-finite value";
+      nonZero |= *value != 0;
+    }
+    if (!nonZero) return "basis column " + std::to_string(c) + " is zero";
+  }
   if (p.variances.size() != k) return "variances has size " + sizeText(p.variances.size(), k);
   if (!p.variances.allFinite() || (p.variances.array() < 0).any())
     return "variances must be finite and non-negative";
@@ -90,7 +98,7 @@ Result<ShapeModel> ShapeModel::fromParts(Parts parts) {
   p.mean = p.mean.cast<float>().cast<double>();
   if (p.basisStorage == BasisStorage::kInt16) {
     const Eigen::Index rows = p.basis.rows(), k = p.basis.cols();
-    model.basisQuantised_.resize(static_cast<std::size_t>(rows * k));
+    std::vector<int16_t> quantised(static_cast<std::size_t>(rows * k));
     model.basisScale_.resize(static_cast<std::size_t>(k));
     for (Eigen::Index c = 0; c < k; ++c) {
       const float scale = static_cast<float>(p.basis.col(c).cwiseAbs().maxCoeff() / kQuantLevels);
@@ -98,25 +106,42 @@ Result<ShapeModel> ShapeModel::fromParts(Parts parts) {
       for (Eigen::Index r = 0; r < rows; ++r) {
         const double q = std::clamp(std::round(p.basis(r, c) / static_cast<double>(scale)),
                                     -kQuantLevels, kQuantLevels);
-        model.basisQuantised_[static_cast<std::size_t>(c * rows + r)] = static_cast<int16_t>(q);
+        quantised[static_cast<std::size_t>(c * rows + r)] = static_cast<int16_t>(q);
       }
     }
-    model.dequantiseBasis();
+    model.dequantiseBasis(reinterpret_cast<const uint8_t*>(quantised.data()));
   } else {
     p.basis = p.basis.cast<float>().cast<double>();
   }
   return model;
 }
 
-void ShapeModel::dequantiseBasis() {
+void ShapeModel::dequantiseBasis(const uint8_t* int16Values) {
   const Eigen::Index rows = 3 * static_cast<Eigen::Index>(parts_.vertexCount);
   const Eigen::Index k = static_cast<Eigen::Index>(basisScale_.size());
   parts_.basis.resize(rows, k);
-  for (Eigen::Index c = 0; c < k; ++c)
-    for (Eigen::Index r = 0; r < rows; ++r)
-      parts_.basis(r, c) =
-          static_cast<double>(basisQuantised_[static_cast<std::size_t>(c * rows + r)]) *
-          static_cast<double>(basisScale_[c]);
+  // Through plain pointers: a first model load in wasm runs this once, in V8's baseline code
+  // (no tier-up within a call), where the indexed form cost ~60 ns a value.
+  const uint8_t* in = int16Values;
+  double* out = parts_.basis.data();
+  for (Eigen::Index c = 0; c < k; ++c) {
+    const double scale = static_cast<double>(basisScale_[c]);
+    for (Eigen::Index r = 0; r < rows; ++r, in += sizeof(int16_t)) {
+      int16_t q;
+      std::memcpy(&q, in, sizeof q);  // one (unaligned) load
+      *out++ = static_cast<double>(q) * scale;
+    }
+  }
+}
+
+std::vector<int16_t> ShapeModel::quantisedBasis() const {
+  std::vector<int16_t> q(static_cast<std::size_t>(parts_.basis.size()));
+  const double* in = parts_.basis.data();
+  const Eigen::Index rows = parts_.basis.rows();
+  for (std::size_t i = 0; i < q.size(); ++i)
+    q[i] = static_cast<int16_t>(
+        std::lround(in[i] / static_cast<double>(basisScale_[i / static_cast<std::size_t>(rows)])));
+  return q;
 }
 
 std::vector<std::string> ShapeModel::measurementNames() const {
