@@ -42,26 +42,36 @@ UntangleReport Untangler::untangle(Mesh& body, const UntangleOptions& options) c
   std::vector<Vector3d> faded;
   double step = 1;
   bool bodyMoved = true;  // the push below depends only on the body and its crossing pairs
+  // Steps that keep the count are taken too (a fold can need a push through a plateau), so the
+  // body with the fewest pairs seen is what is returned.
+  Mesh bestBody = original;
+  std::vector<std::pair<uint32_t, uint32_t>> best = pairs;
   while (!pairs.empty() && report.iterations < options.maxIterations) {
     ++report.iterations;
     if (bodyMoved) faded = pushApart(body, pairs, options);
-    // A step is kept only when it leaves fewer crossing pairs; otherwise it is halved. Tight
-    // folds can answer a full push with new crossings next to the old ones.
+    // A step is kept unless it leaves more crossing pairs; otherwise it is halved. Tight folds
+    // can answer a full push with new crossings next to the old ones.
     Mesh trial = body;
     for (std::size_t v = 0; v < n; ++v)
       for (int c = 0; c < 3; ++c)
         trial.positions[3 * v + c] += static_cast<float>(step * faded[v][c]);
     std::vector<std::pair<uint32_t, uint32_t>> trialPairs =
         intersectingTrianglePairsAmong(trial, checked_);
-    bodyMoved = trialPairs.size() < pairs.size();
+    bodyMoved = trialPairs.size() <= pairs.size();
     if (bodyMoved) {
       body = std::move(trial);
       pairs = std::move(trialPairs);
+      if (pairs.size() < best.size()) {
+        bestBody = body;
+        best = pairs;
+      }
       step = std::min(1.0, 2 * step);
     } else if ((step *= 0.5) < 0.1) {
       break;
     }
   }
+  if (report.pairsBefore > 0) body = std::move(bestBody);
+  pairs = std::move(best);
   report.pairsAfter = pairs.size();
   if (report.pairsBefore > 0)
     for (std::size_t v = 0; v < n; ++v)

@@ -15,8 +15,8 @@
 namespace bodyfit::fit {
 
 struct UntangleOptions {
-  int maxIterations = 20;
-  double clearanceMm = 0.5;  // left between the sheets
+  int maxIterations = 60;
+  double clearanceMm = 1.0;  // left between the sheets
   int smoothingRings = 6;    // the push fades over this many edge rings around it
 };
 
