@@ -16,12 +16,14 @@
 #include "bodyfit/shortest_path.h"
 #include "core/basis_fixture.h"
 #include "io/file_io.h"
+#include "reference/cgal_mesh.h"
 
 namespace bodyfit {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using CgalMesh = CGAL::Surface_mesh<Kernel::Point_3>;
+using reference::CgalMesh;
+using reference::Kernel;
+using reference::toCgal;
 using Traits = CGAL::Surface_mesh_shortest_path_traits<Kernel, CgalMesh>;
 using CgalShortestPath = CGAL::Surface_mesh_shortest_path<Traits>;
 
@@ -29,20 +31,6 @@ using CgalShortestPath = CGAL::Surface_mesh_shortest_path<Traits>;
 // along a limb, and across the torso, where two nearly equally short corridors (over or under a
 // fold) can leave ours in the longer one (measured: up to 0.79 %, nipple to back waist).
 constexpr double kLimbTolerance = 0.002, kTorsoTolerance = 0.01;
-
-CgalMesh toCgal(const Mesh& mesh) {
-  CgalMesh result;
-  std::vector<CgalMesh::Vertex_index> vertices;
-  for (std::size_t v = 0; v < mesh.vertexCount(); ++v) {
-    const Eigen::Vector3d p = mesh.vertex(v);
-    vertices.push_back(result.add_vertex(Kernel::Point_3(p.x(), p.y(), p.z())));
-  }
-  for (std::size_t f = 0; f < mesh.triangleCount(); ++f)
-    EXPECT_NE(result.add_face(vertices[mesh.indices[3 * f]], vertices[mesh.indices[3 * f + 1]],
-                              vertices[mesh.indices[3 * f + 2]]),
-              CgalMesh::null_face());
-  return result;
-}
 
 uint32_t landmarkVertex(const MeasurementSet& set, const std::string& name) {
   for (const Landmark& l : set.landmarks)

@@ -29,12 +29,14 @@
 #include "core/basis_fixture.h"
 #include "geometry/plane_cut.h"
 #include "io/file_io.h"
+#include "reference/cgal_mesh.h"
 
 namespace bodyfit {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using CgalMesh = CGAL::Surface_mesh<Kernel::Point_3>;
+using reference::CgalMesh;
+using reference::Kernel;
+using reference::toCgal;
 using Polyline = std::vector<Kernel::Point_3>;
 using Eigen::Vector2d;
 using Eigen::Vector3d;
@@ -85,23 +87,6 @@ const auto* const kReport = ::testing::AddGlobalTestEnvironment(new ReportWorst)
 Vector3d toEigen(const Kernel::Point_3& p) { return {p.x(), p.y(), p.z()}; }
 
 // The Surface_mesh straight from the Mesh arrays (the same float positions, widened to double).
-CgalMesh toCgal(const Mesh& mesh) {
-  CgalMesh result;
-  std::vector<CgalMesh::Vertex_index> vertices;
-  vertices.reserve(mesh.vertexCount());
-  for (std::size_t v = 0; v < mesh.vertexCount(); ++v) {
-    const Vector3d p = mesh.vertex(v);
-    vertices.push_back(result.add_vertex(Kernel::Point_3(p.x(), p.y(), p.z())));
-  }
-  for (std::size_t f = 0; f < mesh.triangleCount(); ++f) {
-    const auto face =
-        result.add_face(vertices[mesh.indices[3 * f]], vertices[mesh.indices[3 * f + 1]],
-                        vertices[mesh.indices[3 * f + 2]]);
-    EXPECT_NE(face, CgalMesh::null_face()) << "CGAL rejected triangle " << f;
-  }
-  return result;
-}
-
 // An orthonormal basis of the plane built here rather than with planeBasis, so the reference
 // shares nothing with the code under test but the plane itself. Perimeters do not depend on it.
 void referenceBasis(const Vector3d& n, Vector3d& u, Vector3d& v) {
