@@ -437,6 +437,37 @@ TEST(ModelTrain, PrismModelInvariants) {
   EXPECT_FALSE(t.report.toJson().empty());
 }
 
+// The expected conditional error against sampling: draw (W, P) from the model's joint Gaussian,
+// predict W from the given P, and average the squared vertex distances of the predicted bodies.
+TEST(ModelTrain, ExpectedConditionalErrorMatchesSampling) {
+  const ShapeModel& m = prismModel().model;
+  const Eigen::Index k = static_cast<Eigen::Index>(m.components());
+  const Eigen::MatrixXd chol = m.jointCovariance().llt().matrixL();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal;
+  constexpr int kSamples = 4000;
+  for (const std::vector<int>& given : std::vector<std::vector<int>>{{0}, {0, 2}, {0, 1, 2, 3}}) {
+    Eigen::VectorXd squared = Eigen::VectorXd::Zero(m.basis().rows() / 3);
+    for (int s = 0; s < kSamples; ++s) {
+      Eigen::VectorXd z(chol.rows());
+      for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = normal(rng);
+      const Eigen::VectorXd x = m.jointMean() + chol * z;
+      Eigen::VectorXd values(static_cast<Eigen::Index>(given.size()));
+      for (std::size_t a = 0; a < given.size(); ++a) values[a] = x[k + given[a]];
+      const Eigen::VectorXd e =
+          m.basis() * (conditionOnMeasurements(m, given, values).weights - x.head(k));
+      for (Eigen::Index v = 0; v < squared.size(); ++v)
+        squared[v] += e.segment<3>(3 * v).squaredNorm();
+    }
+    const double sampled = (squared / kSamples).cwiseSqrt().mean();
+    const double expected = expectedConditionalVertexRms(m, given);
+    EXPECT_NEAR(expected, sampled, 0.03 * sampled) << given.size() << " given";
+    EXPECT_GT(expected, 0);
+  }
+  // More measurements, less error.
+  EXPECT_LT(expectedConditionalVertexRms(m, {0, 1, 2, 3}), expectedConditionalVertexRms(m, {0}));
+}
+
 TEST(ModelTrain, ComponentRules) {
   const Mesh tmpl = testing::cylinder(100, 300, 6);
   const MeasurementSet set = prismDefinitions(tmpl);

@@ -791,6 +791,17 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
       ordered_json vej = ordered_json::object();
       for (std::size_t s = 0; s < ve.size(); ++s) vej[kStageNames[s]] = num(ve[s]);
       vej["worst_body_full"] = num(worst);
+      // The floor to read these against: the conditional mean's expected RMS distance under the
+      // model's own Gaussian (an RMS, so a little above a mean distance of the same spread).
+      std::vector<int> givenIndices;
+      for (std::size_t i = 0; i < names.size(); ++i)
+        if (subset.empty() || std::find(subset.begin(), subset.end(), names[i]) != subset.end())
+          givenIndices.push_back(static_cast<int>(i));
+      const double floorRms = expectedConditionalVertexRms(model, givenIndices);
+      vej["expected_conditional_rms"] = num(floorRms);
+      const std::string floorText =
+          "; the model's own Gaussian expects the linear prediction to lie " + fmt(floorRms) +
+          " mm RMS from the true body";
       if (subset.empty()) {
         const Fidelity f = fidelity(model, cases, results);
         std::string vmd;
@@ -810,13 +821,13 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
         md << "Mean per-vertex distance to the true body, all measurements given: linear "
            << fmt(ve[0]) << " mm, stage 1 " << fmt(ve[1]) << " mm, stage 2 " << fmt(ve[2])
            << " mm (worst body " << fmt(worst) << " mm); the PCA projection of the true body "
-           << "(the model's floor) " << fmt(mean(projection)) << " mm.\n\n";
+           << "(the model's floor) " << fmt(mean(projection)) << " mm" << floorText << ".\n\n";
       } else {
         hj["subsets"].push_back({{"given", subset}, {"vertex_error_mm", vej}});
         if (subset.size() == kFewFive.size()) summary->heldOutFive = ve.size() == 3 ? ve[2] : kNaN;
         md << "Given only {" << joinNames(subset) << "}: mean per-vertex distance linear "
            << fmt(ve[0]) << " mm, stage 1 " << fmt(ve[1]) << " mm, stage 2 " << fmt(ve[2])
-           << " mm (worst body " << fmt(worst) << " mm).\n\n";
+           << " mm (worst body " << fmt(worst) << " mm)" << floorText << ".\n\n";
       }
     }
     j["held_out"] = hj;

@@ -159,4 +159,12 @@ struct Conditional {
 Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<int>& given,
                                     const Eigen::VectorXd& values);
 
+// How far the conditional body (conditionOnMeasurements' weights) is expected to lie from a body
+// of the population with those measurements, under the model's own joint Gaussian: the mean over
+// vertices of the RMS distance (mm). If the population were that Gaussian no estimate from
+// `given` could do better on average (the conditional mean minimises the expected squared
+// error), so it is the floor to read the measured vertex errors against. The PCA truncation's
+// share (the model's reconstruction error) is not in it.
+double expectedConditionalVertexRms(const ShapeModel& model, const std::vector<int>& given);
+
 }  // namespace bodyfit

@@ -39,4 +39,29 @@ Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<i
   return c;
 }
 
+double expectedConditionalVertexRms(const ShapeModel& model, const std::vector<int>& given) {
+  const Eigen::Index k = static_cast<Eigen::Index>(model.components());
+  const MatrixXd& cov = model.jointCovariance();
+  std::vector<Eigen::Index> idx(given.size());
+  for (std::size_t a = 0; a < given.size(); ++a) idx[a] = k + given[a];
+  // The error of w_hat = μ_W + G (s − μ_S), with conditionOnMeasurements' gain G (its ridge
+  // included): E[e eᵀ] = Σ_WW − G Σ_SW − Σ_WS Gᵀ + G Σ_SS Gᵀ.
+  const MatrixXd sws = cov(Eigen::seqN(0, k), idx);
+  const MatrixXd sss = cov(idx, idx);
+  MatrixXd ridged = sss;
+  ridged.diagonal() += (model.ridgeLambda() + kRidgeJitter) * sss.diagonal();
+  const MatrixXd gain = ridged.ldlt().solve(sws.transpose()).transpose();
+  const MatrixXd error = cov.topLeftCorner(k, k) - gain * sws.transpose() - sws * gain.transpose() +
+                         gain * sss * gain.transpose();
+  // Per vertex, the trace of the 3 × 3 block of A E[e eᵀ] Aᵀ.
+  const MatrixXd& a = model.basis();
+  const MatrixXd ae = a * error;
+  const Eigen::Index vertices = a.rows() / 3;
+  double sum = 0;
+  for (Eigen::Index v = 0; v < vertices; ++v)
+    sum += std::sqrt(
+        std::max(0.0, (ae.middleRows(3 * v, 3).cwiseProduct(a.middleRows(3 * v, 3))).sum()));
+  return sum / static_cast<double>(vertices);
+}
+
 }  // namespace bodyfit
