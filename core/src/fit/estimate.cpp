@@ -97,8 +97,8 @@ Result<PlausibleRange> plausibleRange(const std::string& measurement) {
 namespace {
 
 // A part built on first use, once, thread-safe. What only the pca and full stages need is built
-// so, out of create(): a first (linear) body does not wait for it. In wasm a first load runs
-// V8's baseline code, where these builds cost most of a model load.
+// so, out of create(): a first (linear) body does not wait for it. In a cold wasm model load
+// (node, profiled) the untangler and the row-major basis were ~100 of ~320 ms.
 template <typename T>
 class Lazy {
  public:

@@ -25,7 +25,7 @@ constexpr uint32_t kInvalid = HalfedgeMesh::kInvalid;
 constexpr uint8_t kDown[8] = {0, 0, 1, 1, 2, 0, 2, 0};
 constexpr uint8_t kUp[8] = {0, 2, 0, 2, 1, 1, 0, 0};
 
-// Per-thread buffers, so the ~15 cuts of a measurement pass allocate nothing proportional to the
+// Per-thread buffers, so the 11 cuts of a measurement pass allocate nothing proportional to the
 // mesh after the first (the wasm build is single-threaded; natively each thread gets its own).
 struct Scratch {
   std::vector<double> distance;    // per vertex
@@ -95,10 +95,10 @@ std::vector<CutLoop> cutLoops(const HalfedgeMesh& topology, const Mesh& mesh, co
   s.distance.resize(vertexCount);
   s.above.resize(vertexCount);
   s.visited.assign(faceCount, 0);
-  // Both passes run ~15 times per measurement pass over the whole mesh (most of measuring's
-  // time), so they read through local pointers: through the thread_local buffers the compiler
-  // reloaded the buffers' addresses on every iteration. The distance is signedDistance's, term by
-  // term, so a vertex on the plane still reads exactly 0.
+  // Both passes run once per girth (11 per measurement pass) over the whole mesh (most of
+  // measuring's time), so they read through local pointers: through the thread_local buffers the
+  // compiler reloaded the buffers' addresses on every iteration. The distance is signedDistance's,
+  // term by term, so a vertex on the plane still reads exactly 0.
   {
     const float* p = mesh.positions.data();
     double* distance = s.distance.data();

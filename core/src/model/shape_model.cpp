@@ -42,8 +42,7 @@ std::string ShapeModel::inconsistency(const Parts& p) {
   if (!p.mean.allFinite()) return "mean holds a non-finite value";
   if (k < 1) return "no components";
   if (p.basis.rows() != v3) return "basis has " + sizeText(p.basis.rows(), v3) + " rows";
-  // One plain pass (a first model load in wasm runs it in V8's baseline code, where Eigen's
-  // expression form took ~60 ns a value).
+  // One pass for both checks, not two: every model load runs it over the whole basis.
   const double* value = p.basis.data();
   for (Eigen::Index c = 0; c < k; ++c) {
     bool nonZero = false;
@@ -120,8 +119,9 @@ void ShapeModel::dequantiseBasis(const uint8_t* int16Values) {
   const Eigen::Index rows = 3 * static_cast<Eigen::Index>(parts_.vertexCount);
   const Eigen::Index k = static_cast<Eigen::Index>(basisScale_.size());
   parts_.basis.resize(rows, k);
-  // Through plain pointers: a first model load in wasm runs this once, in V8's baseline code
-  // (no tier-up within a call), where the indexed form cost ~60 ns a value.
+  // Straight from the stored bytes (fromBytes passes the file's), with no int16 copy kept. On a
+  // first load in wasm most of this loop's time is first-touch of the 12 MB it writes (measured
+  // 35 ms cold against 1 ms warm, even with optimised code).
   const uint8_t* in = int16Values;
   double* out = parts_.basis.data();
   for (Eigen::Index c = 0; c < k; ++c) {
