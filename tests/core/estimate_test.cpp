@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
+#include <random>
 #include <thread>
 
 #include "io/file_io.h"
@@ -407,6 +408,50 @@ TEST(Estimate, IsDeterministicAndThreadSafe) {
   EXPECT_EQ(threadA.value().mesh.positions, serialA.value().mesh.positions);
   EXPECT_EQ(threadB.value().mesh.positions, serialB.value().mesh.positions);
   EXPECT_EQ(threadA.value().achieved, serialA.value().achieved);
+}
+
+// Random bodies of the model (1.5 SD per component) with every measurement moved by ~2 %: real
+// measurement vectors are off the model's manifold like this, and some of these bodies cross
+// themselves after the first pass. The retry from the mean may only ever help, and it must help
+// somewhere (trial 9 of this seed: 408 crossing pairs without it, 0 with it).
+TEST(Estimate, BodiesThatStillCrossThemselvesAreRetriedFromTheMean) {
+  const Fixture& f = fixture("female");
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  const std::vector<std::string> names = f.model.measurementNames();
+  int helped = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    Eigen::VectorXd w(static_cast<Eigen::Index>(f.model.components()));
+    for (Eigen::Index k = 0; k < w.size(); ++k)
+      w[k] = 1.5 * normal(rng) * std::sqrt(f.model.variances()[k]);
+    const std::vector<double> v = f.estimator.measurer().measure(f.model.reconstruct(w)).value();
+    MeasurementValues values;
+    for (std::size_t i = 0; i < names.size(); ++i)
+      values[names[i]] = v[i] * (1 + 0.02 * normal(rng));
+    EstimateOptions once;
+    once.retryCrossingsFromMean = false;
+    auto first = f.estimator.estimate(values, once);
+    auto best = f.estimator.estimate(values);
+    ASSERT_TRUE(first.isOk() && best.isOk()) << trial;
+    auto met = [&](const Estimate& e) {
+      int n = 0;
+      for (const auto& [name, target] : values)
+        if (std::abs(e.achieved.at(name) - target) <= allowance(f, name)) ++n;
+      return n;
+    };
+    const Estimate &a = first.value(), &b = best.value();
+    EXPECT_FALSE(a.retriedFromMean) << trial;
+    EXPECT_LE(b.intersectingPairsAfter, a.intersectingPairsAfter) << trial;
+    EXPECT_GE(met(b), met(a)) << trial;
+    if (b.retriedFromMean) {
+      EXPECT_LT(b.intersectingPairsAfter, a.intersectingPairsAfter) << trial;
+      EXPECT_GT(b.timings.pcaMs, a.timings.pcaMs * 0.5) << trial;  // both passes counted
+      ++helped;
+    } else {
+      EXPECT_EQ(b.mesh.positions, a.mesh.positions) << trial;
+    }
+  }
+  EXPECT_GE(helped, 1);
 }
 
 }  // namespace

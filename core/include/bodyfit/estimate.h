@@ -89,6 +89,13 @@ struct EstimateOptions {
   // itself (breast into chest, the folds behind the armpits, the thighs); the head, hands and
   // feet are left out. False keeps the stage's body as it is, for comparison.
   bool untangle = true;
+  // A full estimate whose body still passes through itself after untangling is run once more
+  // with stage 1's prior pulling towards the model's mean (priorAtStart false), and that body is
+  // kept if it crosses itself less and meets as many requests within their allowance. Anchored
+  // at the mean, stage 1 folds a body far less (eval: final held-out female bodies with crossing
+  // pairs 0 against 5) but is further from the true body on average (6.0 against 5.6 mm), so it
+  // is the fallback, not the default. The retry's time adds to the estimate's.
+  bool retryCrossingsFromMean = true;
 };
 
 struct Prediction {
@@ -132,6 +139,8 @@ struct Estimate {
   // pairs still there afterwards (a warning names them), and the largest vertex move.
   std::size_t intersectingPairsBefore = 0, intersectingPairsAfter = 0;
   double untangleMoveMm = 0;
+  // The body is the retry's (EstimateOptions::retryCrossingsFromMean).
+  bool retriedFromMean = false;
   // With EstimateOptions::keepStages: linear, then pca and full as far as they ran.
   std::vector<StageBody> stageBodies;
 };
@@ -161,6 +170,9 @@ class Estimator {
 
  private:
   explicit Estimator(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
+  // One pass of the stages (estimate adds the crossing retry on top).
+  Result<Estimate> estimateOnce(const MeasurementValues& measurements,
+                                const EstimateOptions& options) const;
   std::shared_ptr<const Impl> impl_;
 };
 

@@ -362,6 +362,48 @@ double mahalanobis(const ShapeModel& model, const VectorXd& w) {
 
 Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
                                      const EstimateOptions& options) const {
+  const Clock::time_point start = Clock::now();
+  BODYFIT_ASSIGN_OR_RETURN(Estimate first, estimateOnce(measurements, options));
+  if (!options.retryCrossingsFromMean || !options.priorAtStart ||
+      options.stages != EstimateStages::kFull || first.intersectingPairsAfter == 0)
+    return first;
+  EstimateOptions again = options;
+  again.priorAtStart = false;
+  again.retryCrossingsFromMean = false;
+  if (options.timeBudgetMs > 0) {
+    const double left = options.timeBudgetMs - msSince(start);
+    if (left <= 0) return first;
+    again.timeBudgetMs = left;
+  }
+  auto second = estimateOnce(measurements, again);
+  if (!second.isOk()) {
+    if (second.status().code() == ErrorCode::kCancelled) return second.status();
+    return first;
+  }
+  auto met = [&](const Estimate& e) {
+    int n = 0;
+    for (const auto& [name, target] : e.requested) {
+      const int i = impl_->model.measurementIndex(name);
+      if (std::abs(e.achieved.at(name) - target) <= impl_->allowance[i]) ++n;
+    }
+    return n;
+  };
+  Estimate& retry = second.value();
+  if (retry.intersectingPairsAfter >= first.intersectingPairsAfter || met(retry) < met(first))
+    return first;
+  retry.retriedFromMean = true;
+  retry.timings.linearMs += first.timings.linearMs;
+  retry.timings.pcaMs += first.timings.pcaMs;
+  retry.timings.fullMs += first.timings.fullMs;
+  retry.timings.measureMs += first.timings.measureMs;
+  retry.timings.prepareMs += first.timings.prepareMs;
+  retry.pcaIterations += first.pcaIterations;
+  retry.refineIterations += first.refineIterations;
+  return std::move(retry);
+}
+
+Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
+                                         const EstimateOptions& options) const {
   const ShapeModel& model = impl_->model;
   const Clock::time_point start = Clock::now();
   if (measurements.empty())
