@@ -94,7 +94,8 @@ struct EstimateOptions {
   // kept if it crosses itself less and meets as many requests within their allowance. Anchored
   // at the mean, stage 1 folds a body far less (eval: final held-out female bodies with crossing
   // pairs 0 against 5) but is further from the true body on average (6.0 against 5.6 mm), so it
-  // is the fallback, not the default. The retry's time adds to the estimate's.
+  // is the fallback, not the default. The retry's time and iterations add to the estimate's,
+  // whether its body is kept or not.
   bool retryCrossingsFromMean = true;
 };
 
@@ -146,7 +147,7 @@ struct Estimate {
 };
 
 // Holds what every estimate with one model reuses: the measurement engine and the factored
-// smoothness prior of stage 2. Create once per model (~10 ms natively), then estimate many
+// smoothness prior of stage 2. Create once per model (~2 ms natively), then estimate many
 // times; thread-safe. What only stages 1 and 2 need is built by the first estimate that runs
 // them (the prior, ~250 ms natively, by the first full one), so a linear estimate never waits
 // for it.

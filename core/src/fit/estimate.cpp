@@ -269,8 +269,7 @@ int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
                    const std::vector<double>& targets, const EstimateOptions& options,
                    double maxMahalanobis, VectorXd& w, bool& failed) {
   const ShapeModel& model = impl.model;
-  const MatrixXd& a = model.basis();
-  const Eigen::Index k = a.cols();
+  const Eigen::Index k = model.basis().cols();
   const VectorXd invVar = model.variances().cwiseInverse();
   const double gamma = options.priorWeight, maxR2 = maxMahalanobis * maxMahalanobis;
   constexpr double kWall = 100;
@@ -278,12 +277,12 @@ int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
   // The prior pulls towards `anchor`: the start (the conditional mean: stage 1 then only
   // corrects what the linear prediction missed) or the model's mean.
   const VectorXd anchor = options.priorAtStart ? w : VectorXd::Zero(k);
-  auto energyOf = [&](const VectorXd& x, const std::vector<double>& values) {
+  auto energyOf = [&](const VectorXd& x, const std::vector<MeasurementResult>& values) {
     const double r2 = x.cwiseProduct(x).cwiseProduct(invVar).sum();
     double e = gamma * (x - anchor).cwiseProduct(x - anchor).cwiseProduct(invVar).sum();
     if (maxR2 > 0 && r2 > maxR2) e += kWall * (r2 - maxR2) * (r2 - maxR2);
     for (std::size_t j = 0; j < m; ++j) {
-      const double r = (values[given[j]] - targets[j]) / impl.allowance[given[j]];
+      const double r = (values[given[j]].value - targets[j]) / impl.allowance[given[j]];
       e += r * r;
     }
     return e;
@@ -299,13 +298,8 @@ int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
     failed = true;
     return 0;
   }
-  auto valuesOf = [](const std::vector<MeasurementResult>& results) {
-    std::vector<double> values(results.size());
-    for (std::size_t i = 0; i < values.size(); ++i) values[i] = results[i].value;
-    return values;
-  };
   for (int iteration = 0; iteration < options.pcaIterations && !done; ++iteration) {
-    const double energy = energyOf(w, valuesOf(measured.value()));
+    const double energy = energyOf(w, measured.value());
     VectorXd res(static_cast<Eigen::Index>(m));
     double worst = 0;
     for (std::size_t j = 0; j < m; ++j) {
@@ -336,8 +330,7 @@ int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
       }
       const VectorXd candidate = w + step;
       auto next = impl.measurer->measureDetailed(model.reconstruct(candidate), true, false);
-      const double candidateEnergy =
-          next.isOk() ? energyOf(candidate, valuesOf(next.value())) : energy;
+      const double candidateEnergy = next.isOk() ? energyOf(candidate, next.value()) : energy;
       if (candidateEnergy < energy) {
         w = candidate;
         measured = std::move(next);
@@ -389,17 +382,20 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
     return n;
   };
   Estimate& retry = second.value();
-  if (retry.intersectingPairsAfter >= first.intersectingPairsAfter || met(retry) < met(first))
-    return first;
-  retry.retriedFromMean = true;
-  retry.timings.linearMs += first.timings.linearMs;
-  retry.timings.pcaMs += first.timings.pcaMs;
-  retry.timings.fullMs += first.timings.fullMs;
-  retry.timings.measureMs += first.timings.measureMs;
-  retry.timings.prepareMs += first.timings.prepareMs;
-  retry.pcaIterations += first.pcaIterations;
-  retry.refineIterations += first.refineIterations;
-  return std::move(retry);
+  const bool keepRetry =
+      retry.intersectingPairsAfter < first.intersectingPairsAfter && met(retry) >= met(first);
+  Estimate& kept = keepRetry ? retry : first;
+  const Estimate& other = keepRetry ? first : retry;
+  kept.retriedFromMean = keepRetry;
+  // Both passes ran: their time and iterations are the estimate's, whichever body is kept.
+  kept.timings.linearMs += other.timings.linearMs;
+  kept.timings.pcaMs += other.timings.pcaMs;
+  kept.timings.fullMs += other.timings.fullMs;
+  kept.timings.measureMs += other.timings.measureMs;
+  kept.timings.prepareMs += other.timings.prepareMs;
+  kept.pcaIterations += other.pcaIterations;
+  kept.refineIterations += other.refineIterations;
+  return std::move(kept);
 }
 
 Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,

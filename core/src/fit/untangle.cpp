@@ -45,7 +45,7 @@ UntangleReport Untangler::untangle(Mesh& body, const UntangleOptions& options) c
   // Steps that keep the count are taken too (a fold can need a push through a plateau), so the
   // body with the fewest pairs seen is what is returned.
   Mesh bestBody = original;
-  std::vector<std::pair<uint32_t, uint32_t>> best = pairs;
+  std::size_t fewest = pairs.size();
   while (!pairs.empty() && report.iterations < options.maxIterations) {
     ++report.iterations;
     if (bodyMoved) faded = pushApart(body, pairs, options);
@@ -61,21 +61,21 @@ UntangleReport Untangler::untangle(Mesh& body, const UntangleOptions& options) c
     if (bodyMoved) {
       body = std::move(trial);
       pairs = std::move(trialPairs);
-      if (pairs.size() < best.size()) {
+      if (pairs.size() < fewest) {
         bestBody = body;
-        best = pairs;
+        fewest = pairs.size();
       }
       step = std::min(1.0, 2 * step);
     } else if ((step *= 0.5) < 0.1) {
       break;
     }
   }
-  if (report.pairsBefore > 0) body = std::move(bestBody);
-  pairs = std::move(best);
-  report.pairsAfter = pairs.size();
-  if (report.pairsBefore > 0)
+  report.pairsAfter = fewest;
+  if (report.pairsBefore > 0) {
+    body = std::move(bestBody);
     for (std::size_t v = 0; v < n; ++v)
       report.maxMoveMm = std::max(report.maxMoveMm, (body.vertex(v) - original.vertex(v)).norm());
+  }
   return report;
 }
 

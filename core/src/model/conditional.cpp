@@ -10,6 +10,18 @@ namespace bodyfit {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
+namespace {
+
+// Σ_SS of the given measurements with the model's ridge, (λ + jitter)·diag(Σ_SS), on its
+// diagonal: what conditioning solves with, so the prediction and its expected error share it.
+MatrixXd ridgedGivenBlock(const ShapeModel& model, const std::vector<Eigen::Index>& idx) {
+  MatrixXd sss = model.jointCovariance()(idx, idx);
+  sss.diagonal() += (model.ridgeLambda() + kRidgeJitter) * sss.diagonal();
+  return sss;
+}
+
+}  // namespace
+
 Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<int>& given,
                                     const VectorXd& values) {
   const Eigen::Index k = static_cast<Eigen::Index>(model.components());
@@ -18,12 +30,10 @@ Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<i
   const VectorXd& mean = model.jointMean();
   std::vector<Eigen::Index> idx(given.size());
   for (std::size_t a = 0; a < given.size(); ++a) idx[a] = k + given[a];
-  MatrixXd sss = cov(idx, idx);
   const MatrixXd sxs = cov(Eigen::all, idx);  // every variable against the given ones
   VectorXd ds(static_cast<Eigen::Index>(idx.size()));
   for (std::size_t a = 0; a < idx.size(); ++a) ds[a] = values[a] - mean[idx[a]];
-  sss.diagonal() += (model.ridgeLambda() + kRidgeJitter) * cov(idx, idx).diagonal();
-  const Eigen::LDLT<MatrixXd> solver(sss);
+  const Eigen::LDLT<MatrixXd> solver(ridgedGivenBlock(model, idx));
   const VectorXd shift = sxs * solver.solve(ds);
   Conditional c;
   c.weights = mean.head(k) + shift.head(k);
@@ -48,9 +58,7 @@ double expectedConditionalVertexRms(const ShapeModel& model, const std::vector<i
   // included): E[e eᵀ] = Σ_WW − G Σ_SW − Σ_WS Gᵀ + G Σ_SS Gᵀ.
   const MatrixXd sws = cov(Eigen::seqN(0, k), idx);
   const MatrixXd sss = cov(idx, idx);
-  MatrixXd ridged = sss;
-  ridged.diagonal() += (model.ridgeLambda() + kRidgeJitter) * sss.diagonal();
-  const MatrixXd gain = ridged.ldlt().solve(sws.transpose()).transpose();
+  const MatrixXd gain = ridgedGivenBlock(model, idx).ldlt().solve(sws.transpose()).transpose();
   const MatrixXd error = cov.topLeftCorner(k, k) - gain * sws.transpose() - sws * gain.transpose() +
                          gain * sss * gain.transpose();
   // Per vertex, the trace of the 3 × 3 block of A E[e eᵀ] Aᵀ.
