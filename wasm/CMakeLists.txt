@@ -17,7 +17,11 @@ option(BODYFIT_WASM_SIMD "Build the wasm module with -msimd128" ON)
 # Where bodyfit_core.mjs/.wasm go: the package's dist/ (other folders for comparison builds).
 set(BODYFIT_WASM_OUT_DIR "${CMAKE_CURRENT_SOURCE_DIR}/dist" CACHE PATH "Output folder")
 
-set(wasm_flags -O3)
+# -Os was measured for its smaller code (485 KB raw / 195 KB gzip against 674 / 241 KB, so less
+# for V8 to compile on a first load): estimates ran 9-15x slower (linear 9 ms, full 220-380 ms
+# against 1 and 12-26 ms in node), Eigen's kernels without their inlining. So -O3.
+set(BODYFIT_WASM_OPT "-O3" CACHE STRING "Optimisation level of the wasm module (-O3, -O2, -Os)")
+set(wasm_flags ${BODYFIT_WASM_OPT})
 if(BODYFIT_WASM_EH STREQUAL "wasm")
   list(APPEND wasm_flags -fwasm-exceptions)
 elseif(BODYFIT_WASM_EH STREQUAL "js")

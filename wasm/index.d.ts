@@ -346,8 +346,9 @@ export interface BodyfitWorker {
   /** The module's version string (as the worker reports it). */
   readonly version: string;
   /**
-   * Loads a model in the worker (URLs are fetched here, in the calling thread, then the bytes
-   * are sent). The client keeps the bytes so a restarted worker can reload the model.
+   * Loads a model in the worker. Bytes are copied and sent; a URL (relative to this document) or
+   * a node path is fetched by the worker, or taken from its `preload`, and its bytes come back.
+   * The client keeps the bytes so a restarted worker can reload the model.
    */
   loadModel(source: ModelSource): Promise<WorkerModel>;
   /** How many times the worker was restarted after a crash. */
@@ -382,6 +383,13 @@ export interface CreateBodyfitWorkerOptions {
   workerUrl?: string | URL;
   /** Builds the worker yourself (takes precedence over workerUrl). */
   createWorker?: () => WorkerLike;
+  /**
+   * Model URLs the worker starts downloading at once, beside its wasm, and loads as soon as the
+   * module is up, before this thread asks: a later loadModel of the same URL (once each) gets
+   * that model. A failed preload is reported by that loadModel. Each holds the model's memory
+   * in the worker until then.
+   */
+  preload?: (string | URL)[];
 }
 
 /** Starts a worker and resolves once its wasm module is loaded. */
@@ -403,10 +411,11 @@ export interface WorkerErrorData {
 }
 
 export type WorkerRequest =
-  /** Loads the wasm module (first message). */
-  | { type: "init"; id: number; wasmUrl?: string }
-  /** Loads a model from its bytes under a client-chosen id. */
+  /** Loads the wasm module (first message), and then the `preload` models (absolute URLs). */
+  | { type: "init"; id: number; wasmUrl?: string; preload?: string[] }
+  /** Loads a model under a client-chosen id from its bytes, or from an absolute URL / path. */
   | { type: "loadModel"; id: number; modelId: number; bytes: ArrayBuffer }
+  | { type: "loadModel"; id: number; modelId: number; url: string }
   | {
       type: "estimate";
       id: number;
@@ -420,7 +429,8 @@ export type WorkerRequest =
 
 export type WorkerResponse =
   | { type: "ready"; id: number; version: string }
-  | { type: "model"; id: number; modelId: number; info: ModelInfo }
+  /** `bytes`: the file, when the request gave a URL. */
+  | { type: "model"; id: number; modelId: number; info: ModelInfo; bytes?: ArrayBuffer }
   | { type: "result"; id: number; result: EstimateResult }
   | { type: "disposed"; id: number }
   | { type: "error"; id: number; error: WorkerErrorData }

@@ -2,41 +2,29 @@
 // female and male models loaded in it on demand, and the bookkeeping the page needs on top of the
 // package's "latest wins": a sequence number so a stale answer is never shown after a newer one,
 // and round-trip times per stage as the page sees them.
-import { createBodyfitWorker, BodyfitError, SupersededError } from "bodyfit";
+import { createBodyfitWorker, SupersededError } from "bodyfit";
 
 // Shipped beside index.html by vite.config.js; relative, so any sub-path works.
 export function modelUrl(sex) {
   return new URL(`models/${sex}.bfmodel`, document.baseURI);
 }
 
-/** The model's bytes; failures are BodyfitError 'Io', as the package reports its own fetches. */
-async function fetchModel(sex) {
-  const url = modelUrl(sex);
-  let response;
-  try {
-    response = await fetch(url);
-  } catch (err) {
-    throw new BodyfitError("Io", `cannot fetch model ${url.href}: ${err.message}`);
-  }
-  if (!response.ok) {
-    throw new BodyfitError("Io", `cannot fetch model ${url.href}: HTTP ${response.status}`);
-  }
-  return new Uint8Array(await response.arrayBuffer());
-}
-
 export class Engine {
   constructor() {
     this.worker = null;
     this.models = new Map(); // sex → Promise<WorkerModel>
-    this.handedOver = new Map(); // sex → Promise<void>, see modelHandedOver
     this.sequence = 0;
     this.pending = 0;
     this.onRestart = null;
   }
 
-  /** Starts the worker (memoised while it succeeds; Retry calls it again after a failure). */
-  start() {
-    this.started ??= createBodyfitWorker().then(
+  /**
+   * Starts the worker (memoised while it succeeds; Retry calls it again after a failure). The
+   * worker downloads and loads `preloadSex`'s model beside its own wasm, without this thread.
+   */
+  start(preloadSex) {
+    const preload = preloadSex ? [modelUrl(preloadSex)] : [];
+    this.started ??= createBodyfitWorker({ preload }).then(
       (worker) => {
         this.worker = worker;
         worker.onrestart = (restarts) => this.onRestart?.(restarts);
@@ -53,31 +41,11 @@ export class Engine {
   /** The model of a sex, loaded once (a failed load is forgotten, so Retry loads again). */
   model(sex) {
     if (!this.models.has(sex)) {
-      // The download runs while the worker compiles its wasm, not after: on a first load these
-      // are the two long steps, and they are independent.
-      const bytes = fetchModel(sex);
-      bytes.catch(() => {}); // reported through `loading` below
-      const loading = this.start().then(async (worker) => worker.loadModel(await bytes));
+      const loading = this.start(sex).then((worker) => worker.loadModel(modelUrl(sex)));
       loading.catch(() => this.models.delete(sex));
       this.models.set(sex, loading);
-      // The worker has both (the client posts the bytes within microtasks of this).
-      this.handedOver.set(
-        sex,
-        Promise.all([this.started, bytes]).then(
-          () => {},
-          () => {},
-        ),
-      );
     }
     return this.models.get(sex);
-  }
-
-  /**
-   * Resolves once the worker is running and the model's bytes have been passed to it (or that
-   * failed): from then on the worker loads the model without needing this thread.
-   */
-  modelHandedOver(sex) {
-    return this.handedOver.get(sex) ?? Promise.resolve();
   }
 
   /**
@@ -105,7 +73,6 @@ export class Engine {
     this.worker = null;
     this.started = null;
     this.models.clear();
-    this.handedOver.clear();
   }
 
   /**

@@ -451,7 +451,7 @@ async function load() {
   if (link?.sex) state.sex = link.sex;
   if (link?.units) state.units = link.units;
   if (link?.tapes !== undefined) state.tapes = link.tapes;
-  const loadingModel = engine.model(state.sex); // starts the worker and the download
+  const loadingModel = engine.model(state.sex); // the worker downloads it beside its wasm
   engine.start().then(
     () => mark("worker"),
     () => {},
@@ -462,7 +462,7 @@ async function load() {
   );
   viewer ??= await createViewer();
   mark("viewer");
-  engine.modelHandedOver(state.sex).then(() => viewer.warmUp());
+  viewer.warmUp(); // the worker loads the model meanwhile, without this thread
   useModel(await loadingModel);
   mark("model");
   if (!(link?.measurements && applyMeasurements(link.measurements, "link"))) {

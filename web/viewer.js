@@ -185,7 +185,8 @@ export class Viewer {
    * draw routines at the first draw that uses them, ~0.5 s on 2 cores, which compileAsync does
    * not cover; drawn early, that overlaps the model load instead of delaying the first body.
    * The frame's read-back blocks this thread until it is done, so call it when the thread has
-   * nothing urgent to pass on (main.js: once the worker has the model).
+   * nothing urgent to pass on (main.js: at once, as the worker fetches and loads the model
+   * itself).
    */
   warmUp() {
     if (!this.hasBody) this.warmFrame = true;

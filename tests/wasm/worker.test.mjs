@@ -3,6 +3,9 @@
 // boundary, and restart after a WebAssembly.RuntimeError with the models loaded again.
 import { test } from "node:test";
 import assert from "node:assert/strict";
+import { copyFileSync, mkdtempSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
 
 import {
   createBodyfit,
@@ -181,4 +184,53 @@ test("the worker handler answers every request once, in order, and 'crashed' aft
   assert.equal(posted[3].result.requested.stature, 1700);
   assert.equal(posted[5].error.name, "TypeError");
   assert.match(posted[7].message, /crashed/);
+});
+
+test("preloaded models are loaded by the worker before they are asked for, once each", async () => {
+  // A copy the test deletes once the worker is up: loadModel can only succeed from the preload.
+  const dir = mkdtempSync(join(tmpdir(), "bodyfit-preload-"));
+  const copy = join(dir, "female.bfmodel");
+  copyFileSync(modelPath("female"), copy);
+  const missing = join(dir, "missing.bfmodel");
+  const worker = await createBodyfitWorker({ preload: [copy, missing] });
+  try {
+    const posted = [];
+    const handle = createWorkerHandler((message) => posted.push(message));
+    await handle({ type: "init", id: 1, preload: [copy] }); // resolves once the preload is loaded
+    rmSync(copy);
+    await handle({ type: "loadModel", id: 2, modelId: 1, url: copy });
+    await handle({ type: "loadModel", id: 3, modelId: 2, url: copy });
+    assert.deepEqual(
+      posted.map((m) => m.type),
+      ["ready", "model", "error"],
+    );
+    assert.equal(posted[1].info.sex, "female");
+    assert.deepEqual(new Uint8Array(posted[1].bytes), await modelBytes("female"));
+    assert.equal(posted[2].error.code, "Io"); // the second load fetched, and the file is gone
+
+    // Through the client: the preloaded model, the same bodies as one loaded from bytes.
+    const preloaded = await worker.loadModel(copy);
+    const fromBytes = await worker.loadModel(await modelBytes("female"));
+    const a = await preloaded.estimate(inputs.five, { stages: "full" });
+    const b = await fromBytes.estimate(inputs.five, { stages: "full" });
+    assert.deepEqual(a.positions, b.positions);
+    await assert.rejects(
+      worker.loadModel(missing),
+      (e) => e.code === "Io" && /missing/.test(e.message),
+    );
+    // Its bytes came back from the worker: a restart reloads it.
+    await worker._crashForTesting();
+    assert.equal(worker.restarts, 1);
+    const after = await preloaded.estimate(inputs.five, { stages: "full" });
+    assert.deepEqual(after.positions, a.positions);
+  } finally {
+    worker.dispose();
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+test("preload is checked before a worker starts", async () => {
+  await assert.rejects(createBodyfitWorker({ preload: "female.bfmodel" }), TypeError);
+  await assert.rejects(createBodyfitWorker({ preload: [42] }), /preload\[0\]/);
+  await assert.rejects(createBodyfitWorker({ preload: [""] }), TypeError);
 });

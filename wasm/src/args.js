@@ -73,6 +73,33 @@ export function checkOptions(options) {
   return { stages, explain, timeBudgetMs: timeBudgetMs ?? 0 };
 }
 
+/** TypeError unless `source` is a non-empty string or a URL. */
+function checkLocation(source) {
+  if (typeof source !== "string" && !(source instanceof URL))
+    throw new TypeError(
+      `model must be a Uint8Array, an ArrayBuffer, a URL or a string, got ${describe(source)}`,
+    );
+  if (typeof source === "string" && source.length === 0)
+    throw new TypeError("model URL must not be empty");
+}
+
+/**
+ * A model URL or path as another thread of this page or process reads it with readSource: URLs
+ * absolute against this document (a worker's own base is its script), node paths as they are
+ * (worker threads share the process's working directory).
+ */
+export function resolveLocation(source) {
+  checkLocation(source);
+  if (source instanceof URL) return source.href;
+  const base = globalThis.location?.href;
+  if (isNode && !/^[a-z][a-z0-9+.-]*:/i.test(source)) return source;
+  try {
+    return new URL(source, base).href;
+  } catch {
+    throw new BodyfitError("Io", `model URL '${source}' is not a valid URL`);
+  }
+}
+
 async function readPath(path) {
   // A computed specifier keeps bundlers (Vite) from trying to resolve node builtins for the web.
   const fsModule = "node:fs/promises";
@@ -91,12 +118,7 @@ async function readPath(path) {
 export async function readSource(source) {
   if (source instanceof Uint8Array || source instanceof ArrayBuffer)
     return asBytes(source, "model");
-  if (typeof source !== "string" && !(source instanceof URL))
-    throw new TypeError(
-      `model must be a Uint8Array, an ArrayBuffer, a URL or a string, got ${describe(source)}`,
-    );
-  if (typeof source === "string" && source.length === 0)
-    throw new TypeError("model URL must not be empty");
+  checkLocation(source);
   const isUrlString = typeof source === "string" && /^[a-z][a-z0-9+.-]*:/i.test(source);
   if (isNode) {
     if (source instanceof URL && source.protocol === "file:") return readPath(source);

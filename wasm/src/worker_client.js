@@ -8,7 +8,7 @@
 //      starts, every live model is loaded again from the bytes kept here, and queued estimates go
 //      on.
 //   3. Argument shapes are checked here, before posting (TypeError as on the main thread).
-import { checkMeasurements, checkOptions, readSource } from "./args.js";
+import { asBytes, checkMeasurements, checkOptions, resolveLocation } from "./args.js";
 import { BodyfitError, SupersededError, WorkerCrashedError, errorFromData } from "./errors.js";
 
 const isNode = typeof process !== "undefined" && !!process.versions?.node;
@@ -80,7 +80,9 @@ class WorkerClient {
       this.#crash(worker, event?.message ?? String(event?.error ?? "worker error"));
     };
     const wasmUrl = this.#options.wasmUrl ? String(this.#options.wasmUrl) : undefined;
-    const ready = await this.#send({ type: "init", wasmUrl });
+    // A restart reloads the live models from their bytes instead.
+    const preload = this.restarts === 0 ? this.#options.preload : undefined;
+    const ready = await this.#send({ type: "init", wasmUrl, preload });
     this.version = ready.version;
     for (const [modelId, entry] of models) {
       await this.#sendModel(modelId, entry.bytes);
@@ -179,15 +181,20 @@ class WorkerClient {
 
   async loadModel(source) {
     this.#usable();
-    const bytes = (await readSource(source)).slice();
+    const isBytes = source instanceof Uint8Array || source instanceof ArrayBuffer;
+    // Bytes are copied (the caller keeps its own); URLs are fetched in the worker.
+    const bytes = isBytes ? asBytes(source, "model").slice() : null;
+    const url = isBytes ? null : resolveLocation(source);
     do {
       await this.#ready; // again if a crash began a restart meanwhile
       this.#usable();
     } while (this.#state !== "ready");
     const modelId = this.#nextModelId++;
-    const { info } = await this.#sendModel(modelId, bytes);
-    const model = this.#makeModel(modelId, info);
-    this.#models.set(modelId, { bytes, model });
+    const response = bytes
+      ? await this.#sendModel(modelId, bytes)
+      : await this.#send({ type: "loadModel", modelId, url });
+    const model = this.#makeModel(modelId, response.info);
+    this.#models.set(modelId, { bytes: bytes ?? new Uint8Array(response.bytes), model });
     return model;
   }
 
@@ -275,7 +282,14 @@ export async function createBodyfitWorker(options = {}) {
         throw new TypeError(`createBodyfitWorker(options): ${key} must be a string or a URL`);
   if (options.createWorker !== undefined && typeof options.createWorker !== "function")
     throw new TypeError("createBodyfitWorker(options): createWorker must be a function");
-  const client = new WorkerClient(options);
+  if (options.preload !== undefined && !Array.isArray(options.preload))
+    throw new TypeError("createBodyfitWorker(options): preload must be an array of URLs");
+  const preload = options.preload?.map((source, i) => {
+    if (typeof source !== "string" && !(source instanceof URL))
+      throw new TypeError(`createBodyfitWorker(options): preload[${i}] must be a string or a URL`);
+    return resolveLocation(source);
+  });
+  const client = new WorkerClient({ ...options, preload });
   try {
     await client.start();
   } catch (e) {

@@ -2,6 +2,7 @@
 // from how messages arrive, so a DOM worker, a node:worker_threads worker and tests share it.
 // Requests are handled one at a time in arrival order; each gets exactly one response.
 import { createBodyfit } from "./index.js";
+import { readSource } from "./args.js";
 import { errorToData } from "./errors.js";
 
 /** Typed arrays of an estimate result or model info, to transfer instead of copying. */
@@ -40,7 +41,19 @@ export function createWorkerHandler(post) {
   let bodyfit = null;
   let crashed = null;
   const models = new Map();
+  // init's preload URLs → Promise<{model, bytes}>: loaded as soon as the module is, then handed
+  // to the first loadModel of that URL.
+  const preloaded = new Map();
   let queue = Promise.resolve();
+
+  /** {model, bytes} of a URL: the preloaded one if there is one, else fetched now. */
+  async function modelFromUrl(url) {
+    const preload = preloaded.get(url);
+    preloaded.delete(url);
+    if (preload) return preload;
+    const bytes = await readSource(url);
+    return { model: bodyfit.loadModelBytes(bytes), bytes };
+  }
 
   async function handle(request) {
     const { type, id } = request;
@@ -54,10 +67,23 @@ export function createWorkerHandler(post) {
       switch (type) {
         case "loadModel": {
           models.get(request.modelId)?.dispose();
-          const model = bodyfit.loadModelBytes(request.bytes);
+          models.delete(request.modelId);
+          if (request.url === undefined) {
+            const model = bodyfit.loadModelBytes(request.bytes);
+            models.set(request.modelId, model);
+            const info = modelInfo(model);
+            return post({ type: "model", id, modelId: request.modelId, info }, transfers(info));
+          }
+          // Fetched here; the bytes go back so the client can reload the model after a crash.
+          const { model, bytes } = await modelFromUrl(request.url);
           models.set(request.modelId, model);
           const info = modelInfo(model);
-          return post({ type: "model", id, modelId: request.modelId, info }, transfers(info));
+          const buffer =
+            bytes.byteLength === bytes.buffer.byteLength ? bytes.buffer : bytes.slice().buffer;
+          return post({ type: "model", id, modelId: request.modelId, info, bytes: buffer }, [
+            ...transfers(info),
+            buffer,
+          ]);
         }
         case "estimate": {
           const model = models.get(request.modelId);
@@ -84,8 +110,37 @@ export function createWorkerHandler(post) {
     }
   }
 
+  /**
+   * Starts init's preload downloads at once, beside the module's own, and queues their loading
+   * right behind init: by the time the client asks for the model it is usually loaded.
+   */
+  function preload(urls) {
+    for (const url of urls) {
+      const bytes = readSource(url);
+      bytes.catch(() => {}); // reported to the loadModel that claims it
+      const loaded = queue.then(async () => {
+        if (bodyfit === null || crashed !== null) throw new Error("the module did not start");
+        const b = await bytes;
+        try {
+          return { model: bodyfit.loadModelBytes(b), bytes: b };
+        } catch (e) {
+          if (e instanceof WebAssembly.RuntimeError)
+            crashed = `the wasm module crashed: ${e.message}`;
+          throw e;
+        }
+      });
+      loaded.catch(() => {});
+      preloaded.set(url, loaded);
+      queue = loaded.then(
+        () => {},
+        () => {},
+      );
+    }
+  }
+
   return (request) => {
     queue = queue.then(() => handle(request));
+    if (request?.type === "init" && Array.isArray(request.preload)) preload(request.preload);
     return queue;
   };
 }

@@ -265,9 +265,10 @@ MatrixXd weightJacobian(const std::vector<MeasurementResult>& measured,
 // of size K, damped by ν·diag. A step is kept only if it lowers the energy (re-measured). Stops
 // when every |r_j| ≤ 0.05 (a twentieth of the allowance), the energy stops falling, or after
 // `iterations`. Returns the iterations taken; `failed` when the first body cannot be measured.
-int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
-                   const std::vector<double>& targets, const EstimateOptions& options,
-                   double maxMahalanobis, VectorXd& w, bool& failed) {
+[[gnu::noinline]] int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
+                                     const std::vector<double>& targets,
+                                     const EstimateOptions& options, double maxMahalanobis,
+                                     VectorXd& w, bool& failed) {
   const ShapeModel& model = impl.model;
   const Eigen::Index k = model.basis().cols();
   const VectorXd invVar = model.variances().cwiseInverse();
@@ -398,29 +399,38 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
   return std::move(kept);
 }
 
-Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
-                                         const EstimateOptions& options) const {
-  const ShapeModel& model = impl_->model;
-  const Clock::time_point start = Clock::now();
-  if (measurements.empty())
-    return Status(
-        ErrorCode::kInvalidArgument, "no measurements given: give at least one of " + [&] {
-          std::string names;
-          for (const std::string& n : model.measurementNames())
-            names += (names.empty() ? "" : ", ") + n;
-          return names;
-        }());
-  std::vector<int> given;
+namespace {
+
+// The steps of estimateOnce, each out of line ([[gnu::noinline]]). Inlined, estimateOnce was one
+// 49 KB wasm function, and V8 compiles a function as a whole, in time growing faster than its
+// size: ~30 ms of baseline compile inside the first estimate, and ~370 ms of optimising compile
+// competing with the rest of a first page load (Chromium trace, 2 cores).
+
+struct Requests {
+  std::vector<int> given;  // measurement indices, in the order of `targets`
   std::vector<double> targets;
+};
+
+Status cancelled() { return Status(ErrorCode::kCancelled, "estimate cancelled by the caller"); }
+
+std::string measurementList(const ShapeModel& model) {
+  std::string names;
+  for (const std::string& n : model.measurementNames()) names += (names.empty() ? "" : ", ") + n;
+  return names;
+}
+
+/** The requests as model indices; an unknown name or an implausible value is an error. */
+[[gnu::noinline]] Result<Requests> readRequests(const ShapeModel& model,
+                                                const MeasurementValues& measurements) {
+  if (measurements.empty())
+    return Status(ErrorCode::kInvalidArgument,
+                  "no measurements given: give at least one of " + measurementList(model));
+  Requests r;
   for (const auto& [name, value] : measurements) {
     const int index = model.measurementIndex(name);
-    if (index < 0) {
-      std::string names;
-      for (const std::string& n : model.measurementNames())
-        names += (names.empty() ? "" : ", ") + n;
+    if (index < 0)
       return Status(ErrorCode::kInvalidArgument,
-                    "unknown measurement '" + name + "'; valid names: " + names);
-    }
+                    "unknown measurement '" + name + "'; valid names: " + measurementList(model));
     BODYFIT_ASSIGN_OR_RETURN(PlausibleRange range, plausibleRange(name));
     const char* unit = name == "body_mass" ? " kg" : " mm";
     if (!std::isfinite(value) || value < range.min || value > range.max)
@@ -428,17 +438,261 @@ Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
                     name + " = " + (std::isfinite(value) ? formatNumber(value) : "not a number") +
                         unit + " is outside its plausible range [" + formatNumber(range.min) +
                         ", " + formatNumber(range.max) + "]" + unit);
-    given.push_back(index);
-    targets.push_back(value);
+    r.given.push_back(index);
+    r.targets.push_back(value);
   }
+  return r;
+}
+
+/**
+ * Stage 1's start: the conditional mean with the requested values taken as noisy observations
+ * (Σ_SS + diag(τ²), τ = observationNoise × allowance). Real measurement vectors disagree with the
+ * model's measurement manifold by more than its tiny ridge allows, and the exact conditional
+ * then extrapolates along directions the population barely varies in.
+ */
+[[gnu::noinline]] VectorXd robustStart(const Estimator::Impl& impl, const Requests& r,
+                                       const EstimateOptions& options, const VectorXd& weights) {
+  VectorXd start = weights;
+  if (options.stages == EstimateStages::kLinear || options.observationNoise <= 0) return start;
+  const ShapeModel& model = impl.model;
+  const Eigen::Index k = static_cast<Eigen::Index>(model.components());
+  const MatrixXd& cov = model.jointCovariance();
+  const VectorXd& mean = model.jointMean();
+  std::vector<Eigen::Index> idx;
+  for (int g : r.given) idx.push_back(k + g);
+  MatrixXd sss = cov(idx, idx);
+  VectorXd ds(static_cast<Eigen::Index>(idx.size()));
+  for (std::size_t a = 0; a < idx.size(); ++a) {
+    const double tau = options.observationNoise * impl.allowance[r.given[a]];
+    sss(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a)) += tau * tau;
+    ds[static_cast<Eigen::Index>(a)] = r.targets[a] - mean[idx[a]];
+  }
+  const VectorXd robust = mean.head(k) + cov(Eigen::seqN(0, k), idx) * sss.ldlt().solve(ds);
+  if (robust.allFinite()) start = robust;
+  const double radius = mahalanobis(model, start);
+  if (options.maxMahalanobis > 0 && radius > options.maxMahalanobis)
+    start *= options.maxMahalanobis / radius;
+  return start;
+}
+
+/** Stage 1 as the paper has it: L-BFGS on E_m (+ the prior), from the linear prediction. */
+[[gnu::noinline]] void runStage1Lbfgs(const Estimator::Impl& impl, const Requests& r,
+                                      const EstimateOptions& options, VectorXd& weights,
+                                      Estimate& out) {
+  LBFGSpp::LBFGSParam<double> param;
+  param.max_iterations = options.pcaIterations;
+  param.epsilon = 1e-6;
+  param.past = 2;
+  param.delta = 1e-7;
+  LBFGSpp::LBFGSSolver<double> solver(param);
+  PcaEnergy energy(impl, r.given, r.targets, options.priorWeight, options.maxMahalanobis);
+  double fx = 0;
+  VectorXd w = weights;
+  try {  // LBFGSpp reports line-search trouble by throwing; the last iterate is still usable
+    out.pcaIterations = solver.minimize(energy, w, fx);
+  } catch (const std::exception&) {
+    out.warnings.push_back("stage 1 stopped early (line search); its last iterate is used");
+  }
+  if (w.allFinite() && !energy.failed) weights = w;
+}
+
+/** Stage 1: `weights` become its result (left as they are when it fails). */
+void runStage1(const Estimator::Impl& impl, const Requests& r, const EstimateOptions& options,
+               const VectorXd& start, VectorXd& weights, Estimate& out) {
+  const Clock::time_point t0 = Clock::now();
+  if (options.pcaSolver == PcaSolver::kGaussNewton) {
+    VectorXd w = start;
+    bool failed = false;
+    out.pcaIterations =
+        pcaGaussNewton(impl, r.given, r.targets, options, options.maxMahalanobis, w, failed);
+    if (w.allFinite() && !failed) weights = w;
+  } else {
+    runStage1Lbfgs(impl, r, options, weights, out);
+  }
+  out.timings.pcaMs = msSince(t0);
+}
+
+/**
+ * Pushes apart the triangles of out.mesh that cross. The push can move a girth's plane onto
+ * another loop (a neck read 206 mm off on ANSUR II): it is kept only if no request ends further
+ * from its target than the allowance or than it was before.
+ */
+[[gnu::noinline]] void untangleBody(const Estimator::Impl& impl, const Requests& r,
+                                    const EstimateOptions& options, Estimate& out) {
+  const fit::Untangler* untangler = options.untangle ? impl.untangler() : nullptr;
+  if (!untangler) return;
+  Mesh untangled = out.mesh;
+  const fit::UntangleReport u = untangler->untangle(untangled);
+  out.intersectingPairsBefore = out.intersectingPairsAfter = u.pairsBefore;
+  if (u.pairsBefore == 0) return;
+  auto before = impl.measurer->measure(out.mesh);
+  auto after = impl.measurer->measure(untangled);
+  bool keep = before.isOk() && after.isOk();
+  for (std::size_t j = 0; keep && j < r.given.size(); ++j) {
+    const int i = r.given[j];
+    const double was = std::abs(before.value()[i] - r.targets[j]);
+    const double is = std::abs(after.value()[i] - r.targets[j]);
+    keep = is <= std::max(was, impl.allowance[i]);
+  }
+  if (keep) {
+    out.mesh = std::move(untangled);
+    out.intersectingPairsAfter = u.pairsAfter;
+    out.untangleMoveMm = u.maxMoveMm;
+  }
+  if (out.intersectingPairsAfter > 0)
+    out.warnings.push_back(
+        "the body passes through itself: " + std::to_string(out.intersectingPairsAfter) +
+        " pairs of triangles cross" +
+        (keep ? " after untangling" : " (untangling moved a measurement)"));
+}
+
+int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
+  int n = 0;
+  for (const RefinedMeasurement& m : r.requested)
+    if (std::abs(m.error) <= impl.allowance[m.measurement]) ++n;
+  return n;
+}
+
+/**
+ * Stage 2's solve of every request, and when it leaves some unmet, a second solve without them.
+ * Measurements that cannot all be met together (a kinked geodesic that has run out of
+ * straightening, or ANSUR's sleeve outseam shorter than the two arm segments it spans) make the
+ * constrained solve spread the misfit over their neighbours. The second solve drops the unmet
+ * geodesics (fixed vertex paths: the ones that run out of ways to change) or, with none, every
+ * unmet request, and is kept unless it meets fewer requests within their allowance.
+ */
+[[gnu::noinline]] Result<Refinement> refineRequests(const Estimator::Impl& impl,
+                                                    const Refiner& refiner, const Requests& r,
+                                                    const EstimateOptions& options,
+                                                    Clock::time_point start, RefineOptions& ro,
+                                                    const Mesh& body) {
+  std::vector<RefineTarget> targets;
+  for (std::size_t j = 0; j < r.given.size(); ++j) targets.push_back({r.given[j], r.targets[j]});
+  auto refined = refiner.refine(body, targets, ro);
+  if (!options.retryWithoutUnmet || !refined.isOk() ||
+      refined.value().stop == RefineStop::kCancelled || refined.value().converged ||
+      refined.value().requested.size() <= 1)
+    return refined;
+  const auto& defs = impl.model.definitions().measurements;
+  auto unmet = [&](const RefinedMeasurement& m) {
+    return std::abs(m.error) > impl.allowance[m.measurement];
+  };
+  bool geodesicUnmet = false;
+  for (const RefinedMeasurement& m : refined.value().requested)
+    if (unmet(m) && defs[m.measurement].kind == MeasurementKind::kGeodesic) geodesicUnmet = true;
+  std::vector<RefineTarget> kept;
+  for (const RefinedMeasurement& m : refined.value().requested)
+    if (!unmet(m) || (geodesicUnmet && defs[m.measurement].kind != MeasurementKind::kGeodesic))
+      kept.push_back({m.measurement, m.target});
+  if (kept.empty() || kept.size() >= refined.value().requested.size()) return refined;
+  if (options.timeBudgetMs > 0)
+    ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
+  auto second = refiner.refine(body, kept, ro);
+  if (!second.isOk() || second.value().stop == RefineStop::kCancelled) return refined;
+  // Score the retry on every request, the dropped ones included.
+  Refinement& r2 = second.value();
+  std::vector<RefinedMeasurement> all;
+  for (const RefineTarget& t : targets) {
+    RefinedMeasurement m;
+    m.measurement = t.measurement;
+    m.target = t.value;
+    m.achieved = r2.values[t.measurement];
+    m.error = m.achieved - m.target;
+    all.push_back(m);
+  }
+  r2.requested = all;
+  // At equal counts the retry wins: the first solve's partial progress on an unmet geodesic is
+  // bought with a spike (measured: a 25 mm bump at the elbow straightening the arm path, against
+  // ≤ 2 mm without it) and meets nothing more.
+  if (metWithinAllowance(impl, r2) < metWithinAllowance(impl, refined.value())) return refined;
+  r2.iterations += refined.value().iterations;
+  return second;
+}
+
+/** Stage 2 on out.mesh (then untangled); kCancelled when the caller cancelled. */
+[[gnu::noinline]] Status runStage2(const Estimator::Impl& impl, const Requests& r,
+                                   const EstimateOptions& options, Clock::time_point start,
+                                   Estimate& out) {
+  const Clock::time_point t0 = Clock::now();
+  RefineOptions ro;
+  ro.method =
+      options.usePaperEnergy ? RefineMethod::kPaperLbfgs : RefineMethod::kConstrainedGaussNewton;
+  ro.lambda = options.lambda;
+  ro.maxOuterIterations = options.refineIterations;
+  if (options.timeBudgetMs > 0)
+    ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
+  if (options.progress) ro.cancel = [&] { return !options.progress("full", 0.5); };
+  const Clock::time_point prepareStart = Clock::now();
+  const bool prepared = impl.refinerReady();
+  BODYFIT_ASSIGN_OR_RETURN(const Refiner* refiner, impl.refiner());
+  if (!prepared) out.timings.prepareMs = msSince(prepareStart);
+  auto refined = refineRequests(impl, *refiner, r, options, start, ro, out.mesh);
+  if (refined.isOk()) {
+    if (refined.value().stop == RefineStop::kCancelled) return cancelled();
+    out.mesh = std::move(refined.value().mesh);
+    out.refineIterations = refined.value().iterations;
+    out.refineStop = refined.value().stop;
+    out.refineDisplacement = refined.value().displacement;
+  } else {
+    out.warnings.push_back("stage 2 could not refine the body: " + refined.status().message());
+  }
+  untangleBody(impl, r, options, out);
+  out.timings.fullMs = msSince(t0) - out.timings.prepareMs;
+  return Status();
+}
+
+/** Measures the final body: achieved values, a warning per unmet request, predictions. */
+[[gnu::noinline]] Status reportAchieved(const Estimator::Impl& impl, const Requests& r,
+                                        const Conditional& linear, Estimate& out) {
+  const Clock::time_point t0 = Clock::now();
+  auto achieved = impl.measurer->measure(out.mesh);
+  out.timings.measureMs = msSince(t0);
+  if (!achieved.isOk()) return achieved.status();
+  const std::vector<std::string> names = impl.model.measurementNames();
+  for (std::size_t i = 0; i < names.size(); ++i) out.achieved[names[i]] = achieved.value()[i];
+  out.converged = true;
+  for (std::size_t j = 0; j < r.given.size(); ++j) {
+    const std::string& name = names[r.given[j]];
+    out.requested[name] = r.targets[j];
+    const double value = achieved.value()[r.given[j]];
+    const double error = value - r.targets[j];
+    if (std::abs(error) > impl.allowance[r.given[j]]) {
+      out.converged = false;
+      const char* unit = name == "body_mass" ? " kg" : " mm";
+      out.warnings.push_back(name + " could not be met: the body has " + formatNumber(value) +
+                             unit + ", " + formatNumber(std::abs(error)) + unit +
+                             (error < 0 ? " less" : " more") + " than the requested " +
+                             formatNumber(r.targets[j]) + unit);
+    }
+  }
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (!out.requested.count(names[i]))
+      out.predicted[names[i]] = {linear.measurementMean[static_cast<Eigen::Index>(i)],
+                                 linear.measurementSd[static_cast<Eigen::Index>(i)]};
+  return Status();
+}
+
+}  // namespace
+
+Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
+                                         const EstimateOptions& options) const {
+  const Impl& impl = *impl_;
+  const ShapeModel& model = impl.model;
+  const Clock::time_point start = Clock::now();
+  BODYFIT_ASSIGN_OR_RETURN(const Requests r, readRequests(model, measurements));
   auto keepGoing = [&](const char* stage, double progress) {
     return !options.progress || options.progress(stage, progress);
   };
-  auto cancelled = [] { return Status(ErrorCode::kCancelled, "estimate cancelled by the caller"); };
-
   Estimate out;
+  auto keepStage = [&](EstimateStages stage, const Mesh& mesh) {
+    if (!options.keepStages) return;
+    auto values = impl.measurer->measure(mesh);
+    out.stageBodies.push_back(
+        {stage, mesh, values.isOk() ? values.value() : std::vector<double>()});
+  };
+
   const Conditional linear = conditionOnMeasurements(
-      model, given, Eigen::Map<const VectorXd>(targets.data(), targets.size()));
+      model, r.given, Eigen::Map<const VectorXd>(r.targets.data(), r.targets.size()));
   out.timings.linearMs = msSince(start);
   VectorXd weights = linear.weights;
   out.linearMahalanobis = mahalanobis(model, weights);
@@ -453,226 +707,29 @@ Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
         formatNumber(options.maxMahalanobis) + " and the per-vertex refinement makes up the rest");
   }
   if (!keepGoing("linear", 1)) return cancelled();
-  // Stage 1 starts from the conditional mean with the requested values taken as noisy
-  // observations (Σ_SS + diag(τ²), τ = observationNoise × allowance): real measurement vectors
-  // disagree with the model's measurement manifold by more than its tiny ridge allows, and the
-  // exact conditional then extrapolates along directions the population barely varies in.
-  VectorXd start1 = weights;
-  if (options.stages != EstimateStages::kLinear && options.observationNoise > 0) {
-    const Eigen::Index k = static_cast<Eigen::Index>(model.components());
-    const MatrixXd& cov = model.jointCovariance();
-    const VectorXd& mean = model.jointMean();
-    std::vector<Eigen::Index> idx;
-    for (int g : given) idx.push_back(k + g);
-    MatrixXd sss = cov(idx, idx);
-    VectorXd ds(static_cast<Eigen::Index>(idx.size()));
-    for (std::size_t a = 0; a < idx.size(); ++a) {
-      const double tau = options.observationNoise * impl_->allowance[given[a]];
-      sss(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a)) += tau * tau;
-      ds[static_cast<Eigen::Index>(a)] = targets[a] - mean[idx[a]];
-    }
-    const VectorXd robust = mean.head(k) + cov(Eigen::seqN(0, k), idx) * sss.ldlt().solve(ds);
-    if (robust.allFinite()) start1 = robust;
-    const double r = mahalanobis(model, start1);
-    if (options.maxMahalanobis > 0 && r > options.maxMahalanobis)
-      start1 *= options.maxMahalanobis / r;
-  }
-  auto keepStage = [&](EstimateStages stage, const Mesh& mesh) {
-    if (!options.keepStages) return;
-    auto values = impl_->measurer->measure(mesh);
-    out.stageBodies.push_back(
-        {stage, mesh, values.isOk() ? values.value() : std::vector<double>()});
-  };
+  const VectorXd start1 = robustStart(impl, r, options, weights);
   if (options.keepStages) keepStage(EstimateStages::kLinear, model.reconstruct(weights));
 
-  if (options.stages != EstimateStages::kLinear && options.pcaSolver == PcaSolver::kGaussNewton) {
-    const Clock::time_point t0 = Clock::now();
-    VectorXd w = start1;
-    bool failed = false;
-    out.pcaIterations =
-        pcaGaussNewton(*impl_, given, targets, options, options.maxMahalanobis, w, failed);
-    if (w.allFinite() && !failed) weights = w;
-    out.timings.pcaMs = msSince(t0);
-    if (!keepGoing("pca", 1)) return cancelled();
-  } else if (options.stages != EstimateStages::kLinear) {
-    const Clock::time_point t0 = Clock::now();
-    LBFGSpp::LBFGSParam<double> param;
-    param.max_iterations = options.pcaIterations;
-    param.epsilon = 1e-6;
-    param.past = 2;
-    param.delta = 1e-7;
-    LBFGSpp::LBFGSSolver<double> solver(param);
-    PcaEnergy energy(*impl_, given, targets, options.priorWeight, options.maxMahalanobis);
-    double fx = 0;
-    VectorXd w = weights;
-    try {  // LBFGSpp reports line-search trouble by throwing; the last iterate is still usable
-      out.pcaIterations = solver.minimize(energy, w, fx);
-    } catch (const std::exception&) {
-      out.warnings.push_back("stage 1 stopped early (line search); its last iterate is used");
-    }
-    if (w.allFinite() && !energy.failed) weights = w;
-    out.timings.pcaMs = msSince(t0);
+  if (options.stages != EstimateStages::kLinear) {
+    runStage1(impl, r, options, start1, weights, out);
     if (!keepGoing("pca", 1)) return cancelled();
   }
   out.pcaMahalanobis = mahalanobis(model, weights);
   out.mesh = model.reconstruct(weights);
-  // Untangles the last stage's body (not the linear one: the live path stays ~1 ms).
-  auto untangle = [&] {
-    const fit::Untangler* untangler = options.untangle ? impl_->untangler() : nullptr;
-    if (!untangler) return;
-    Mesh untangled = out.mesh;
-    const fit::UntangleReport u = untangler->untangle(untangled);
-    out.intersectingPairsBefore = out.intersectingPairsAfter = u.pairsBefore;
-    if (u.pairsBefore == 0) return;
-    // The push can move a girth's plane onto another loop (a neck read 206 mm off on ANSUR II):
-    // it is kept only if no request ends further from its target than the allowance or than
-    // it was before.
-    auto before = impl_->measurer->measure(out.mesh);
-    auto after = impl_->measurer->measure(untangled);
-    bool keep = before.isOk() && after.isOk();
-    for (std::size_t j = 0; keep && j < given.size(); ++j) {
-      const int i = given[j];
-      const double was = std::abs(before.value()[i] - targets[j]);
-      const double is = std::abs(after.value()[i] - targets[j]);
-      keep = is <= std::max(was, impl_->allowance[i]);
-    }
-    if (keep) {
-      out.mesh = std::move(untangled);
-      out.intersectingPairsAfter = u.pairsAfter;
-      out.untangleMoveMm = u.maxMoveMm;
-    }
-    if (out.intersectingPairsAfter > 0)
-      out.warnings.push_back(
-          "the body passes through itself: " + std::to_string(out.intersectingPairsAfter) +
-          " pairs of triangles cross" +
-          (keep ? " after untangling" : " (untangling moved a measurement)"));
-  };
+  // The last stage's body is untangled (not the linear one: the live path stays ~1 ms).
   if (options.stages == EstimateStages::kPca) {
     const Clock::time_point t0 = Clock::now();
-    untangle();
+    untangleBody(impl, r, options, out);
     out.timings.pcaMs += msSince(t0);
   }
   if (options.stages != EstimateStages::kLinear) keepStage(EstimateStages::kPca, out.mesh);
 
   if (options.stages == EstimateStages::kFull) {
-    const Clock::time_point t0 = Clock::now();
-    std::vector<RefineTarget> refineTargets;
-    for (std::size_t j = 0; j < given.size(); ++j) refineTargets.push_back({given[j], targets[j]});
-    RefineOptions ro;
-    ro.method =
-        options.usePaperEnergy ? RefineMethod::kPaperLbfgs : RefineMethod::kConstrainedGaussNewton;
-    ro.lambda = options.lambda;
-    ro.maxOuterIterations = options.refineIterations;
-    if (options.timeBudgetMs > 0)
-      ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
-    if (options.progress) ro.cancel = [&] { return !options.progress("full", 0.5); };
-    const Clock::time_point prepareStart = Clock::now();
-    const bool prepared = impl_->refinerReady();
-    BODYFIT_ASSIGN_OR_RETURN(const Refiner* refiner, impl_->refiner());
-    if (!prepared) out.timings.prepareMs = msSince(prepareStart);
-    auto refined = refiner->refine(out.mesh, refineTargets, ro);
-    // Measurements that cannot all be met together (a kinked geodesic that has run out of
-    // straightening, or ANSUR's sleeve outseam shorter than the two arm segments it spans) make
-    // the constrained solve spread the misfit over their neighbours. Solve once more without the
-    // unmet geodesics (or, with none, the unmet requests) and keep the retry unless it meets
-    // fewer requests within their allowance.
-    auto withinAllowance = [&](const Refinement& r, double* misfit) {
-      int n = 0;
-      *misfit = 0;
-      for (const RefinedMeasurement& m : r.requested) {
-        const double e = std::abs(m.error) / impl_->allowance[m.measurement];
-        *misfit += e;
-        if (e <= 1) ++n;
-      }
-      return n;
-    };
-    if (options.retryWithoutUnmet && refined.isOk() &&
-        refined.value().stop != RefineStop::kCancelled && !refined.value().converged &&
-        refined.value().requested.size() > 1) {
-      // Drop the unmet geodesics (fixed vertex paths: the ones that run out of ways to change);
-      // if no geodesic is unmet, every unmet request.
-      const auto& defs = model.definitions().measurements;
-      bool geodesicUnmet = false;
-      for (const RefinedMeasurement& m : refined.value().requested)
-        if (std::abs(m.error) > impl_->allowance[m.measurement] &&
-            defs[m.measurement].kind == MeasurementKind::kGeodesic)
-          geodesicUnmet = true;
-      std::vector<RefineTarget> kept;
-      for (const RefinedMeasurement& m : refined.value().requested)
-        if (std::abs(m.error) <= impl_->allowance[m.measurement] ||
-            (geodesicUnmet && defs[m.measurement].kind != MeasurementKind::kGeodesic))
-          kept.push_back({m.measurement, m.target});
-      if (!kept.empty() && kept.size() < refined.value().requested.size()) {
-        if (options.timeBudgetMs > 0)
-          ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
-        auto second = refiner->refine(out.mesh, kept, ro);
-        if (second.isOk() && second.value().stop != RefineStop::kCancelled) {
-          // Score the retry on every request, the dropped ones included.
-          Refinement& r2 = second.value();
-          std::vector<RefinedMeasurement> all;
-          for (const RefineTarget& t : refineTargets) {
-            RefinedMeasurement m;
-            m.measurement = t.measurement;
-            m.target = t.value;
-            m.achieved = r2.values[t.measurement];
-            m.error = m.achieved - m.target;
-            all.push_back(m);
-          }
-          r2.requested = all;
-          double misfit1 = 0, misfit2 = 0;
-          const int n1 = withinAllowance(refined.value(), &misfit1);
-          const int n2 = withinAllowance(r2, &misfit2);
-          // At equal counts the retry wins: the first solve's partial progress on an unmet
-          // geodesic is bought with a spike (measured: a 25 mm bump at the elbow straightening
-          // the arm path, against ≤ 2 mm without it) and meets nothing more.
-          (void)misfit1;
-          (void)misfit2;
-          if (n2 >= n1) {
-            r2.iterations += refined.value().iterations;
-            refined = std::move(second);
-          }
-        }
-      }
-    }
-    if (refined.isOk()) {
-      if (refined.value().stop == RefineStop::kCancelled) return cancelled();
-      out.mesh = std::move(refined.value().mesh);
-      out.refineIterations = refined.value().iterations;
-      out.refineStop = refined.value().stop;
-      out.refineDisplacement = refined.value().displacement;
-    } else {
-      out.warnings.push_back("stage 2 could not refine the body: " + refined.status().message());
-    }
-    untangle();
-    out.timings.fullMs = msSince(t0) - out.timings.prepareMs;
+    BODYFIT_RETURN_IF_ERROR(runStage2(impl, r, options, start, out));
     if (!keepGoing("full", 1)) return cancelled();
     keepStage(EstimateStages::kFull, out.mesh);
   }
-
-  const Clock::time_point t0 = Clock::now();
-  auto achieved = impl_->measurer->measure(out.mesh);
-  out.timings.measureMs = msSince(t0);
-  if (!achieved.isOk()) return achieved.status();
-  const std::vector<std::string> names = model.measurementNames();
-  for (std::size_t i = 0; i < names.size(); ++i) out.achieved[names[i]] = achieved.value()[i];
-  out.converged = true;
-  for (std::size_t j = 0; j < given.size(); ++j) {
-    const std::string& name = names[given[j]];
-    out.requested[name] = targets[j];
-    const double error = achieved.value()[given[j]] - targets[j];
-    if (std::abs(error) > impl_->allowance[given[j]]) {
-      out.converged = false;
-      const char* unit = name == "body_mass" ? " kg" : " mm";
-      out.warnings.push_back(
-          name + " could not be met: the body has " + formatNumber(achieved.value()[given[j]]) +
-          unit + ", " + formatNumber(std::abs(error)) + unit + (error < 0 ? " less" : " more") +
-          " than the requested " + formatNumber(targets[j]) + unit);
-    }
-  }
-  for (std::size_t i = 0; i < names.size(); ++i)
-    if (!out.requested.count(names[i]))
-      out.predicted[names[i]] = {linear.measurementMean[static_cast<Eigen::Index>(i)],
-                                 linear.measurementSd[static_cast<Eigen::Index>(i)]};
+  BODYFIT_RETURN_IF_ERROR(reportAchieved(impl, r, linear, out));
   return out;
 }
 

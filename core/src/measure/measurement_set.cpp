@@ -125,7 +125,10 @@ class Fields {
   std::string where_;
 };
 
-Status parseLandmark(const json& j, Landmark& l) {
+// Out of line ([[gnu::noinline]]), as readArmVertices: inlined, fromJson was one
+// 30 KB wasm function that V8 recompiled whole once its loops ran hot (~230 ms of optimising
+// compile during a first page load, Chromium trace).
+[[gnu::noinline]] Status parseLandmark(const json& j, Landmark& l) {
   if (!j.is_object()) return bad("a landmark is not an object");
   Fields f(j, "landmark");
   BODYFIT_RETURN_IF_ERROR(f.string("name", l.name));
@@ -136,7 +139,7 @@ Status parseLandmark(const json& j, Landmark& l) {
   return Status::ok();
 }
 
-Status parseMeasurement(const json& j, MeasurementDefinition& m) {
+[[gnu::noinline]] Status parseMeasurement(const json& j, MeasurementDefinition& m) {
   if (!j.is_object()) return bad("a measurement is not an object");
   BODYFIT_RETURN_IF_ERROR(Fields(j, "measurement").string("name", m.name));
   Fields f(j, "measurement '" + m.name + "'");
@@ -211,6 +214,22 @@ std::vector<std::string> referencedLandmarks(const MeasurementDefinition& m) {
   }
 }
 
+// Arm vertices as inclusive ranges [first, last]: compact, and readable in the file.
+[[gnu::noinline]] Status readArmVertices(const json& doc, MeasurementSet& set) {
+  if (!doc.contains("arm_vertices")) return Status::ok();
+  if (!doc["arm_vertices"].is_array()) return bad("arm_vertices must be an array of ranges");
+  for (const json& r : doc["arm_vertices"]) {
+    if (!r.is_array() || r.size() != 2 || !r[0].is_number_unsigned() ||
+        !r[1].is_number_unsigned() || r[0].get<uint64_t>() > r[1].get<uint64_t>() ||
+        r[1].get<uint64_t>() >= set.vertexCount ||
+        (!set.armVertices.empty() && r[0].get<uint64_t>() <= set.armVertices.back()))
+      return bad("arm_vertices must be ascending [first, last] ranges of vertex ids");
+    for (uint32_t v = r[0].get<uint32_t>(); v <= r[1].get<uint32_t>(); ++v)
+      set.armVertices.push_back(v);
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 const char* measurementKindName(MeasurementKind kind) {
@@ -274,19 +293,7 @@ Result<MeasurementSet> MeasurementSet::fromJson(const std::string& text) {
       return bad("volume '" + m.name + "' needs a positive density");
     set.measurements.push_back(std::move(m));
   }
-  // Arm vertices as inclusive ranges [first, last]: compact, and readable in the file.
-  if (doc.contains("arm_vertices")) {
-    if (!doc["arm_vertices"].is_array()) return bad("arm_vertices must be an array of ranges");
-    for (const json& r : doc["arm_vertices"]) {
-      if (!r.is_array() || r.size() != 2 || !r[0].is_number_unsigned() ||
-          !r[1].is_number_unsigned() || r[0].get<uint64_t>() > r[1].get<uint64_t>() ||
-          r[1].get<uint64_t>() >= set.vertexCount ||
-          (!set.armVertices.empty() && r[0].get<uint64_t>() <= set.armVertices.back()))
-        return bad("arm_vertices must be ascending [first, last] ranges of vertex ids");
-      for (uint32_t v = r[0].get<uint32_t>(); v <= r[1].get<uint32_t>(); ++v)
-        set.armVertices.push_back(v);
-    }
-  }
+  BODYFIT_RETURN_IF_ERROR(readArmVertices(doc, set));
   return set;
 }
 

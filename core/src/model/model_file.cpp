@@ -35,8 +35,13 @@ std::string dumpSafe(const ordered_json& j) {
 
 std::size_t align4(std::size_t n) { return (n + 3) & ~std::size_t{3}; }
 
+// The loops over a file's bytes and arrays are kept out of line ([[gnu::noinline]]): inlined,
+// fromBytes was one 35 KB wasm function, and its hot loops made V8 recompile all of it with its
+// optimising compiler while a first page load still needed the two cores (~300 ms, Chromium
+// trace); out of line, only the small loops are recompiled.
+
 // Nesting depth of JSON text, outside strings (a pre-check: the parser itself is iterative).
-int jsonDepth(const std::string& text) {
+[[gnu::noinline]] int jsonDepth(const std::string& text) {
   int depth = 0, worst = 0;
   bool inString = false, escaped = false;
   for (char c : text) {
@@ -235,11 +240,37 @@ std::vector<T> readAs(const uint8_t* base, const InArray& a) {
 }
 
 template <typename T>
-Status checkFinite(const std::vector<T>& v, const std::string& name) {
+[[gnu::noinline]] Status checkFinite(const std::vector<T>& v, const std::string& name) {
   for (std::size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i]))
       return formatError("array '" + name + "' holds a non-finite value (NaN or inf) at element " +
                          std::to_string(i));
+  return Status::ok();
+}
+
+[[gnu::noinline]] Status checkFaces(const std::vector<uint32_t>& faces, uint64_t v) {
+  for (std::size_t i = 0; i < faces.size(); ++i)
+    if (faces[i] >= v)
+      return formatError("array 'faces' has vertex index " + std::to_string(faces[i]) +
+                         " at element " + std::to_string(i) +
+                         ", not below V = " + std::to_string(v));
+  return Status::ok();
+}
+
+[[gnu::noinline]] Eigen::VectorXd toDouble(const std::vector<float>& v) {
+  return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size()))
+      .cast<double>();
+}
+
+/** A row-major f64 array of the file as a rows × cols matrix; its values must be finite. */
+[[gnu::noinline]] Status readF64Matrix(const uint8_t* base, const InArray& a, const char* name,
+                                       uint64_t rows, uint64_t cols, Eigen::MatrixXd& out) {
+  const std::vector<double> values = readAs<double>(base, a);
+  BODYFIT_RETURN_IF_ERROR(checkFinite(values, name));
+  out.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  for (uint64_t r = 0; r < rows; ++r)
+    for (uint64_t c = 0; c < cols; ++c)
+      out(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = values[r * cols + c];
   return Status::ok();
 }
 
@@ -480,27 +511,15 @@ Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) 
     return formatError("the measurement definitions are for " + std::to_string(definitionVertices) +
                        " vertices, the template has " + std::to_string(v));
 
-  auto f64Matrix = [&](const char* name, uint64_t rows, uint64_t cols,
-                       Eigen::MatrixXd& out) -> Status {
-    const std::vector<double> values = readAs<double>(base, *entry({name, Dtype::kF64, {}}));
-    BODYFIT_RETURN_IF_ERROR(checkFinite(values, name));
-    out.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
-    for (uint64_t r = 0; r < rows; ++r)
-      for (uint64_t c = 0; c < cols; ++c)
-        out(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = values[r * cols + c];
-    return Status::ok();
+  auto f64Matrix = [&](const char* name, uint64_t rows, uint64_t cols, Eigen::MatrixXd& out) {
+    return readF64Matrix(base, *entry({name, Dtype::kF64, {}}), name, rows, cols, out);
   };
   ShapeModel model;
   p.faces = readAs<uint32_t>(base, *entry({"faces", Dtype::kU32, {}}));
-  for (std::size_t i = 0; i < p.faces.size(); ++i)
-    if (p.faces[i] >= v)
-      return formatError("array 'faces' has vertex index " + std::to_string(p.faces[i]) +
-                         " at element " + std::to_string(i) +
-                         ", not below V = " + std::to_string(v));
+  BODYFIT_RETURN_IF_ERROR(checkFaces(p.faces, v));
   const std::vector<float> mean = readAs<float>(base, *entry({"mean", Dtype::kF32, {}}));
   BODYFIT_RETURN_IF_ERROR(checkFinite(mean, "mean"));
-  p.mean = Eigen::Map<const Eigen::VectorXf>(mean.data(), static_cast<Eigen::Index>(mean.size()))
-               .cast<double>();
+  p.mean = toDouble(mean);
   if (quantised) {
     model.basisScale_ = readAs<float>(base, *entry({"basis_scale", Dtype::kF32, {}}));
     BODYFIT_RETURN_IF_ERROR(checkFinite(model.basisScale_, "basis_scale"));
