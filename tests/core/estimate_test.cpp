@@ -15,6 +15,7 @@
 #include <random>
 #include <thread>
 
+#include "bodyfit/self_intersection.h"
 #include "io/file_io.h"
 #include "population/self_intersection.h"
 
@@ -428,10 +429,12 @@ TEST(Estimate, BodiesThatStillCrossThemselvesAreRetriedFromTheMean) {
     MeasurementValues values;
     for (std::size_t i = 0; i < names.size(); ++i)
       values[names[i]] = v[i] * (1 + 0.02 * normal(rng));
-    EstimateOptions once;
+    EstimateOptions withRetry;
+    withRetry.backOffFolds = false;  // the retry alone (the back-off has its own test)
+    EstimateOptions once = withRetry;
     once.retryCrossingsFromMean = false;
     auto first = f.estimator.estimate(values, once);
-    auto best = f.estimator.estimate(values);
+    auto best = f.estimator.estimate(values, withRetry);
     ASSERT_TRUE(first.isOk() && best.isOk()) << trial;
     auto met = [&](const Estimate& e) {
       int n = 0;
@@ -452,6 +455,58 @@ TEST(Estimate, BodiesThatStillCrossThemselvesAreRetriedFromTheMean) {
     }
   }
   EXPECT_GE(helped, 1);
+}
+
+// A slim woman (1.67 m, 54.5 kg; every measurement given) whose refined body, after untangling
+// and the retry from the mean, still crosses itself more than her linear body does: a fold
+// behind the shoulders. The refinement is held back until the body crosses no more, and the
+// measurements that are then missed are reported.
+TEST(Estimate, ARefinementThatFoldsTheBodyIsHeldBack) {
+  const Fixture& f = fixture("female");
+  const MeasurementValues values = {{"ankle_circumference", 215},    {"arm_length", 595},
+                                    {"back_waist_length", 435},      {"body_mass", 54.5},
+                                    {"calf_circumference", 325},     {"cervicale_height", 1450},
+                                    {"chest_circumference", 890},    {"crotch_height", 840},
+                                    {"crotch_length", 605},          {"forearm_length", 265},
+                                    {"head_circumference", 560},     {"hip_breadth", 295},
+                                    {"hip_circumference", 880},      {"knee_height", 475},
+                                    {"neck_circumference", 300},     {"shoulder_breadth", 375},
+                                    {"shoulder_circumference", 975}, {"stature", 1670},
+                                    {"thigh_circumference", 540},    {"upper_arm_length", 335},
+                                    {"waist_circumference", 725},    {"waist_height", 1030},
+                                    {"wrist_circumference", 150}};
+  // Crossing pairs as the estimator counts them: among the triangles outside head, hands, feet.
+  const Mesh templateMesh = f.model.meanMesh();
+  const std::vector<bool> exempt = trianglesWithAllVertices(
+      templateMesh, contactExemptVertices(templateMesh, f.model.definitions()).value());
+  std::vector<uint32_t> tested;
+  for (uint32_t t = 0; t < exempt.size(); ++t)
+    if (!exempt[t]) tested.push_back(t);
+  auto pairs = [&](const Mesh& m) { return intersectingTrianglePairsAmong(m, tested).size(); };
+
+  EstimateOptions linearOnly;
+  linearOnly.stages = EstimateStages::kLinear;
+  const std::size_t linearPairs = pairs(f.estimator.estimate(values, linearOnly).value().mesh);
+  EstimateOptions unchecked;
+  unchecked.backOffFolds = false;
+  auto folded = f.estimator.estimate(values, unchecked);
+  auto held = f.estimator.estimate(values);
+  ASSERT_TRUE(folded.isOk() && held.isOk());
+  const Estimate& a = folded.value();
+  const Estimate& b = held.value();
+  ASSERT_GT(pairs(a.mesh), linearPairs) << "the case no longer folds: pick another";
+  EXPECT_EQ(a.stage2Share, 1);
+
+  EXPECT_GT(b.stage2Share, 0);
+  EXPECT_LT(b.stage2Share, 1);
+  EXPECT_LE(pairs(b.mesh), linearPairs);
+  EXPECT_EQ(pairs(b.mesh), b.intersectingPairsAfter);
+  EXPECT_TRUE(finite(b.mesh));
+  bool named = false;
+  for (const std::string& w : b.warnings) named |= w.find("held at") != std::string::npos;
+  EXPECT_TRUE(named);
+  expectWarningsMatch(f, b);  // a warning for each request the held-back body misses
+  EXPECT_GT(b.refineIterations, a.refineIterations);  // the extra pass is counted
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 // Only the measurements the caller gave are driven; predictions are reported, never forced.
 #pragma once
 
+#include <chrono>
 #include <functional>
 #include <map>
 #include <memory>
@@ -97,6 +98,12 @@ struct EstimateOptions {
   // is the fallback, not the default. The retry's time and iterations add to the estimate's,
   // whether its body is kept or not.
   bool retryCrossingsFromMean = true;
+  // When the full estimate's body (after the retry above) still crosses itself more than its
+  // stage-1 body did, stage 2 is held back: the body keeps the largest share of stage 2's
+  // displacement (3/4, 1/2, 1/4, none) whose untangled body crosses no more than stage 1's.
+  // A valid body comes before meeting every request: the ones then missed get their warnings.
+  // Costs one more pass, on such bodies only (eval: 1 of 800).
+  bool backOffFolds = true;
 };
 
 struct Prediction {
@@ -142,6 +149,9 @@ struct Estimate {
   double untangleMoveMm = 0;
   // The body is the retry's (EstimateOptions::retryCrossingsFromMean).
   bool retriedFromMean = false;
+  // Share of stage 2's displacement the body keeps: below 1 when it was held back
+  // (EstimateOptions::backOffFolds).
+  double stage2Share = 1;
   // With EstimateOptions::keepStages: linear, then pca and full as far as they ran.
   std::vector<StageBody> stageBodies;
 };
@@ -171,9 +181,16 @@ class Estimator {
 
  private:
   explicit Estimator(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
-  // One pass of the stages (estimate adds the crossing retry on top).
+  // One pass of the stages (estimate adds the crossing retry on top); `backOff`: stage 2 may be
+  // held back (EstimateOptions::backOffFolds).
   Result<Estimate> estimateOnce(const MeasurementValues& measurements,
-                                const EstimateOptions& options) const;
+                                const EstimateOptions& options, bool backOff = false) const;
+  // `kept` as estimate returns it, or its pass run again with backOff when its body still
+  // crosses itself (EstimateOptions::backOffFolds); `start`: when estimate began.
+  Result<Estimate> backOffIfFolded(const MeasurementValues& measurements,
+                                   const EstimateOptions& options,
+                                   std::chrono::steady_clock::time_point start,
+                                   Estimate kept) const;
   std::shared_ptr<const Impl> impl_;
 };
 

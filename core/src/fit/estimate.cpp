@@ -354,25 +354,46 @@ double mahalanobis(const ShapeModel& model, const VectorXd& w) {
 
 }  // namespace
 
+namespace {
+
+// A discarded pass's time and iterations, added to the estimate that is returned.
+void addCost(const Estimate& from, Estimate& to) {
+  to.timings.linearMs += from.timings.linearMs;
+  to.timings.pcaMs += from.timings.pcaMs;
+  to.timings.fullMs += from.timings.fullMs;
+  to.timings.measureMs += from.timings.measureMs;
+  to.timings.prepareMs += from.timings.prepareMs;
+  to.pcaIterations += from.pcaIterations;
+  to.refineIterations += from.refineIterations;
+}
+
+// What is left of a time budget (0: none was set), or nullopt when it has run out.
+std::optional<double> budgetLeft(const EstimateOptions& options, Clock::time_point start) {
+  if (options.timeBudgetMs <= 0) return 0.0;
+  const double left = options.timeBudgetMs - msSince(start);
+  if (left <= 0) return std::nullopt;
+  return left;
+}
+
+}  // namespace
+
 Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
                                      const EstimateOptions& options) const {
   const Clock::time_point start = Clock::now();
   BODYFIT_ASSIGN_OR_RETURN(Estimate first, estimateOnce(measurements, options));
   if (!options.retryCrossingsFromMean || !options.priorAtStart ||
       options.stages != EstimateStages::kFull || first.intersectingPairsAfter == 0)
-    return first;
+    return backOffIfFolded(measurements, options, start, std::move(first));
   EstimateOptions again = options;
   again.priorAtStart = false;
   again.retryCrossingsFromMean = false;
-  if (options.timeBudgetMs > 0) {
-    const double left = options.timeBudgetMs - msSince(start);
-    if (left <= 0) return first;
-    again.timeBudgetMs = left;
-  }
+  const std::optional<double> left = budgetLeft(options, start);
+  if (!left) return first;
+  again.timeBudgetMs = *left;
   auto second = estimateOnce(measurements, again);
   if (!second.isOk()) {
     if (second.status().code() == ErrorCode::kCancelled) return second.status();
-    return first;
+    return backOffIfFolded(measurements, options, start, std::move(first));
   }
   auto met = [&](const Estimate& e) {
     int n = 0;
@@ -386,17 +407,33 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
   const bool keepRetry =
       retry.intersectingPairsAfter < first.intersectingPairsAfter && met(retry) >= met(first);
   Estimate& kept = keepRetry ? retry : first;
-  const Estimate& other = keepRetry ? first : retry;
   kept.retriedFromMean = keepRetry;
   // Both passes ran: their time and iterations are the estimate's, whichever body is kept.
-  kept.timings.linearMs += other.timings.linearMs;
-  kept.timings.pcaMs += other.timings.pcaMs;
-  kept.timings.fullMs += other.timings.fullMs;
-  kept.timings.measureMs += other.timings.measureMs;
-  kept.timings.prepareMs += other.timings.prepareMs;
-  kept.pcaIterations += other.pcaIterations;
-  kept.refineIterations += other.refineIterations;
-  return std::move(kept);
+  addCost(keepRetry ? first : retry, kept);
+  return backOffIfFolded(measurements, keepRetry ? again : options, start, std::move(kept));
+}
+
+Result<Estimate> Estimator::backOffIfFolded(const MeasurementValues& measurements,
+                                            const EstimateOptions& options, Clock::time_point start,
+                                            Estimate kept) const {
+  if (!options.backOffFolds || !options.untangle || options.stages != EstimateStages::kFull ||
+      kept.intersectingPairsAfter == 0)
+    return kept;
+  // The same pass again, now allowed to hold stage 2 back (it needs that pass's stage-1 body).
+  EstimateOptions again = options;
+  again.retryCrossingsFromMean = false;
+  const std::optional<double> left = budgetLeft(options, start);
+  if (!left) return kept;
+  again.timeBudgetMs = *left;
+  auto backedOff = estimateOnce(measurements, again, /*backOff=*/true);
+  if (!backedOff.isOk()) {
+    if (backedOff.status().code() == ErrorCode::kCancelled) return backedOff.status();
+    return kept;
+  }
+  Estimate& out = backedOff.value();
+  out.retriedFromMean = kept.retriedFromMean;
+  addCost(kept, out);
+  return std::move(out);
 }
 
 namespace {
@@ -515,16 +552,16 @@ void runStage1(const Estimator::Impl& impl, const Requests& r, const EstimateOpt
 /**
  * Pushes apart the triangles of out.mesh that cross. The push can move a girth's plane onto
  * another loop (a neck read 206 mm off on ANSUR II): it is kept only if no request ends further
- * from its target than the allowance or than it was before.
+ * from its target than the allowance or than it was before. False when it was not kept.
  */
-[[gnu::noinline]] void untangleBody(const Estimator::Impl& impl, const Requests& r,
+[[gnu::noinline]] bool untangleBody(const Estimator::Impl& impl, const Requests& r,
                                     const EstimateOptions& options, Estimate& out) {
   const fit::Untangler* untangler = options.untangle ? impl.untangler() : nullptr;
-  if (!untangler) return;
+  if (!untangler) return true;
   Mesh untangled = out.mesh;
   const fit::UntangleReport u = untangler->untangle(untangled);
   out.intersectingPairsBefore = out.intersectingPairsAfter = u.pairsBefore;
-  if (u.pairsBefore == 0) return;
+  if (u.pairsBefore == 0) return true;
   auto before = impl.measurer->measure(out.mesh);
   auto after = impl.measurer->measure(untangled);
   bool keep = before.isOk() && after.isOk();
@@ -539,11 +576,64 @@ void runStage1(const Estimator::Impl& impl, const Requests& r, const EstimateOpt
     out.intersectingPairsAfter = u.pairsAfter;
     out.untangleMoveMm = u.maxMoveMm;
   }
+  return keep;
+}
+
+void warnIfCrossing(bool untangled, Estimate& out) {
   if (out.intersectingPairsAfter > 0)
     out.warnings.push_back(
         "the body passes through itself: " + std::to_string(out.intersectingPairsAfter) +
         " pairs of triangles cross" +
-        (keep ? " after untangling" : " (untangling moved a measurement)"));
+        (untangled ? " after untangling" : " (untangling moved a measurement)"));
+}
+
+/**
+ * EstimateOptions::backOffFolds: out.mesh (the refined body, untangled) crosses itself more than
+ * `base` (the linear body) does, so it is replaced by the body with the largest share of the
+ * change from `base` whose untangled body crosses no more. With no share of it, that is `base`
+ * untangled, which crosses no more than before by construction.
+ */
+[[gnu::noinline]] void backOffFolds(const Estimator::Impl& impl, const Mesh& base, Estimate& out) {
+  const fit::Untangler* untangler = impl.untangler();
+  if (!untangler) return;
+  const std::size_t basePairs = untangler->countPairs(base);
+  if (out.intersectingPairsAfter <= basePairs) return;
+  const std::size_t fullPairs = out.intersectingPairsAfter;
+  const Mesh full = out.mesh;
+  struct Candidate {
+    Mesh body;
+    fit::UntangleReport report;
+  };
+  auto untangledAt = [&](double share) {
+    Candidate c{base, {}};
+    for (std::size_t i = 0; i < c.body.positions.size(); ++i)
+      c.body.positions[i] += static_cast<float>(share * (full.positions[i] - base.positions[i]));
+    c.report = untangler->untangle(c.body);
+    return c;
+  };
+  // Bisection on the share, 1/16 apart: share 0 crosses no more than the base, share 1 does.
+  double lo = 0, hi = 1;
+  std::optional<Candidate> best;
+  for (int step = 0; step < 4; ++step) {
+    const double mid = (lo + hi) / 2;
+    Candidate c = untangledAt(mid);
+    if (c.report.pairsAfter <= basePairs) {
+      lo = mid;
+      best = std::move(c);
+    } else {
+      hi = mid;
+    }
+  }
+  if (!best) best = untangledAt(0);
+  out.mesh = std::move(best->body);
+  out.stage2Share = lo;
+  out.intersectingPairsBefore = best->report.pairsBefore;
+  out.intersectingPairsAfter = best->report.pairsAfter;
+  out.untangleMoveMm = best->report.maxMoveMm;
+  out.warnings.push_back("the refinement was held at " + formatNumber(100 * lo) +
+                         " % of its change from the linear body: all of it folded the surface (" +
+                         std::to_string(fullPairs) + " crossing triangle pairs, the linear body " +
+                         std::to_string(basePairs) + ")");
 }
 
 int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
@@ -609,10 +699,13 @@ int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
   return second;
 }
 
-/** Stage 2 on out.mesh (then untangled); kCancelled when the caller cancelled. */
+/**
+ * Stage 2 on out.mesh, then untangled (and, given `backOffTo`, held back towards that body if
+ * the result crosses itself more); kCancelled when the caller cancelled.
+ */
 [[gnu::noinline]] Status runStage2(const Estimator::Impl& impl, const Requests& r,
                                    const EstimateOptions& options, Clock::time_point start,
-                                   Estimate& out) {
+                                   const Mesh* backOffTo, Estimate& out) {
   const Clock::time_point t0 = Clock::now();
   RefineOptions ro;
   ro.method =
@@ -636,7 +729,16 @@ int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
   } else {
     out.warnings.push_back("stage 2 could not refine the body: " + refined.status().message());
   }
-  untangleBody(impl, r, options, out);
+  const bool untangled = untangleBody(impl, r, options, out);
+  if (backOffTo && options.untangle && out.intersectingPairsAfter > 0) {
+    backOffFolds(impl, *backOffTo, out);
+    // The displacement is scaled by the share (the edge stretch only approximately).
+    DisplacementStats& d = out.refineDisplacement;
+    for (double* v :
+         {&d.meanMm, &d.maxMm, &d.maxLaplacianMm, &d.maxEdgeDifferenceMm, &d.maxEdgeStretch})
+      *v *= out.stage2Share;
+  }
+  warnIfCrossing(untangled || out.stage2Share < 1, out);
   out.timings.fullMs = msSince(t0) - out.timings.prepareMs;
   return Status();
 }
@@ -675,7 +777,7 @@ int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
 }  // namespace
 
 Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
-                                         const EstimateOptions& options) const {
+                                         const EstimateOptions& options, bool backOff) const {
   const Impl& impl = *impl_;
   const ShapeModel& model = impl.model;
   const Clock::time_point start = Clock::now();
@@ -708,6 +810,7 @@ Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
   }
   if (!keepGoing("linear", 1)) return cancelled();
   const VectorXd start1 = robustStart(impl, r, options, weights);
+  const Mesh linearBody = backOff ? model.reconstruct(weights) : Mesh{};
   if (options.keepStages) keepStage(EstimateStages::kLinear, model.reconstruct(weights));
 
   if (options.stages != EstimateStages::kLinear) {
@@ -719,13 +822,14 @@ Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
   // The last stage's body is untangled (not the linear one: the live path stays ~1 ms).
   if (options.stages == EstimateStages::kPca) {
     const Clock::time_point t0 = Clock::now();
-    untangleBody(impl, r, options, out);
+    warnIfCrossing(untangleBody(impl, r, options, out), out);
     out.timings.pcaMs += msSince(t0);
   }
   if (options.stages != EstimateStages::kLinear) keepStage(EstimateStages::kPca, out.mesh);
 
   if (options.stages == EstimateStages::kFull) {
-    BODYFIT_RETURN_IF_ERROR(runStage2(impl, r, options, start, out));
+    BODYFIT_RETURN_IF_ERROR(
+        runStage2(impl, r, options, start, backOff ? &linearBody : nullptr, out));
     if (!keepGoing("full", 1)) return cancelled();
     keepStage(EstimateStages::kFull, out.mesh);
   }

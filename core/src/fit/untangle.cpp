@@ -33,6 +33,10 @@ Untangler::Untangler(const Mesh& templateMesh, std::vector<bool> exemptTriangles
   for (const auto& e : edges) neighbours_.push_back(e.second);
 }
 
+std::size_t Untangler::countPairs(const Mesh& body) const {
+  return intersectingTrianglePairsAmong(body, checked_).size();
+}
+
 UntangleReport Untangler::untangle(Mesh& body, const UntangleOptions& options) const {
   UntangleReport report;
   const std::size_t n = body.vertexCount();

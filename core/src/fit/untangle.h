@@ -39,6 +39,9 @@ class Untangler {
   // stays smooth; then tests again.
   UntangleReport untangle(Mesh& body, const UntangleOptions& options = {}) const;
 
+  // Intersecting triangle pairs of `body` among the tested triangles (what untangle counts).
+  std::size_t countPairs(const Mesh& body) const;
+
  private:
   // One step's move of every vertex for these crossing pairs, faded over the rings around them.
   std::vector<Eigen::Vector3d> pushApart(const Mesh& body,
