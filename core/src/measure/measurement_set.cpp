@@ -125,9 +125,9 @@ class Fields {
   std::string where_;
 };
 
-// Out of line ([[gnu::noinline]]), as readArmVertices: inlined, fromJson was one
-// 30 KB wasm function that V8 recompiled whole once its loops ran hot (~230 ms of optimising
-// compile during a first page load, Chromium trace).
+// Out of line ([[gnu::noinline]]), as readArmVertices: V8 compiles a wasm function whole and
+// recompiles a hot one with its optimising compiler, and inlined, these loops made fromJson (30 KB
+// of wasm) hot during a first page load.
 [[gnu::noinline]] Status parseLandmark(const json& j, Landmark& l) {
   if (!j.is_object()) return bad("a landmark is not an object");
   Fields f(j, "landmark");

@@ -35,10 +35,10 @@ std::string dumpSafe(const ordered_json& j) {
 
 std::size_t align4(std::size_t n) { return (n + 3) & ~std::size_t{3}; }
 
-// The loops over a file's bytes and arrays are kept out of line ([[gnu::noinline]]): inlined,
-// fromBytes was one 35 KB wasm function, and its hot loops made V8 recompile all of it with its
-// optimising compiler while a first page load still needed the two cores (~300 ms, Chromium
-// trace); out of line, only the small loops are recompiled.
+// The loops over a file's bytes and arrays are kept out of line ([[gnu::noinline]]). V8 compiles
+// a wasm function whole, and recompiles a hot one with its optimising compiler: inlined, these
+// loops made fromBytes (35 KB of wasm) hot during a first page load; out of line, only the small
+// loop functions are.
 
 // Nesting depth of JSON text, outside strings (a pre-check: the parser itself is iterative).
 [[gnu::noinline]] int jsonDepth(const std::string& text) {

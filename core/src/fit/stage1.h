@@ -1,0 +1,29 @@
+// Stage 1 (METHOD.md §3): from the linear prediction to PCA weights whose body meets the
+// requested measurements, by Levenberg–Marquardt (the default) or the paper's L-BFGS.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "fit/estimator_impl.h"
+
+namespace bodyfit::fit {
+
+/**
+ * Stage 1's start: the conditional mean with the requested values taken as noisy observations
+ * (Σ_SS + diag(τ²), τ = observationNoise × allowance). Real measurement vectors disagree with the
+ * model's measurement manifold by more than its tiny ridge allows, and the exact conditional
+ * then extrapolates along directions the population barely varies in. `weights` (the linear
+ * prediction) for a linear estimate or without observation noise.
+ */
+Eigen::VectorXd robustStart(const Estimator::Impl& impl, const Requests& r,
+                            const EstimateOptions& options, const Eigen::VectorXd& weights);
+
+/**
+ * Stage 1 from `start` (Levenberg–Marquardt) or from `weights` (L-BFGS): `weights` become its
+ * result, left as they are when it fails; sets out.pcaIterations, out.timings.pcaMs and, for a
+ * line-search failure, a warning.
+ */
+void runStage1(const Estimator::Impl& impl, const Requests& r, const EstimateOptions& options,
+               const Eigen::VectorXd& start, Eigen::VectorXd& weights, Estimate& out);
+
+}  // namespace bodyfit::fit
