@@ -495,10 +495,10 @@ TEST(Estimate, ARefinementThatFoldsTheBodyIsHeldBack) {
   const Estimate& a = folded.value();
   const Estimate& b = held.value();
   ASSERT_GT(pairs(a.mesh), linearPairs) << "the case no longer folds: pick another";
-  EXPECT_EQ(a.stage2Share, 1);
+  EXPECT_EQ(a.refinementShare, 1);
 
-  EXPECT_GT(b.stage2Share, 0);
-  EXPECT_LT(b.stage2Share, 1);
+  EXPECT_GT(b.refinementShare, 0);
+  EXPECT_LT(b.refinementShare, 1);
   EXPECT_LE(pairs(b.mesh), linearPairs);
   EXPECT_EQ(pairs(b.mesh), b.intersectingPairsAfter);
   EXPECT_TRUE(finite(b.mesh));

@@ -99,10 +99,10 @@ struct EstimateOptions {
   // whether its body is kept or not.
   bool retryCrossingsFromMean = true;
   // When the full estimate's body (after the retry above) still crosses itself more than its
-  // stage-1 body did, stage 2 is held back: the body keeps the largest share of stage 2's
-  // displacement (3/4, 1/2, 1/4, none) whose untangled body crosses no more than stage 1's.
-  // A valid body comes before meeting every request: the ones then missed get their warnings.
-  // Costs one more pass, on such bodies only (eval: 1 of 800).
+  // linear body, the refinement is held back: the body keeps the largest share of its change
+  // from the linear body (bisection, 1/16 apart) whose untangled body crosses no more. A valid
+  // body comes before meeting every request: the ones then missed get their warnings. Costs one
+  // more pass, on such bodies only (eval: 1 of 800).
   bool backOffFolds = true;
 };
 
@@ -140,7 +140,8 @@ struct Estimate {
   bool converged = false;  // every requested measurement within its ISO 20685-1 allowance
   // Plain words, one per requested measurement that could not be met (and other notes).
   std::vector<std::string> warnings;
-  // Stage 2 only: why it stopped, and how far and how smoothly it moved the stage-1 body.
+  // Stage 2 only: why it stopped, and how far and how smoothly it moved the stage-1 body (as
+  // solved, before any back-off: see refinementShare).
   RefineStop refineStop = RefineStop::kConverged;
   DisplacementStats refineDisplacement;
   // Untangling (EstimateOptions::untangle): intersecting triangle pairs the last stage left, the
@@ -149,9 +150,9 @@ struct Estimate {
   double untangleMoveMm = 0;
   // The body is the retry's (EstimateOptions::retryCrossingsFromMean).
   bool retriedFromMean = false;
-  // Share of stage 2's displacement the body keeps: below 1 when it was held back
-  // (EstimateOptions::backOffFolds).
-  double stage2Share = 1;
+  // Share of the change from the linear body (stages 1 and 2) that the body keeps: below 1 when
+  // it was held back (EstimateOptions::backOffFolds).
+  double refinementShare = 1;
   // With EstimateOptions::keepStages: linear, then pca and full as far as they ran.
   std::vector<StageBody> stageBodies;
 };

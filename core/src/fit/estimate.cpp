@@ -168,7 +168,7 @@ Result<Estimate> Estimator::backOffIfFolded(const MeasurementValues& measurement
   if (!options.backOffFolds || !options.untangle || options.stages != EstimateStages::kFull ||
       kept.intersectingPairsAfter == 0)
     return kept;
-  // The same pass again, now allowed to hold stage 2 back (it needs that pass's stage-1 body).
+  // The same pass again, now allowed to hold stage 2 back (towards that pass's linear body).
   EstimateOptions again = options;
   again.retryCrossingsFromMean = false;
   const std::optional<double> left = budgetLeft(options, start);
@@ -301,7 +301,7 @@ void warnIfCrossing(bool untangled, Estimate& out) {
   }
   if (!best) best = untangledAt(0);
   out.mesh = std::move(best->body);
-  out.stage2Share = lo;
+  out.refinementShare = lo;
   out.intersectingPairsBefore = best->report.pairsBefore;
   out.intersectingPairsAfter = best->report.pairsAfter;
   out.untangleMoveMm = best->report.maxMoveMm;
@@ -405,15 +405,9 @@ int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
     out.warnings.push_back("stage 2 could not refine the body: " + refined.status().message());
   }
   const bool untangled = untangleBody(impl, r, options, out);
-  if (backOffTo && options.untangle && out.intersectingPairsAfter > 0) {
+  if (backOffTo && options.untangle && out.intersectingPairsAfter > 0)
     backOffFolds(impl, *backOffTo, out);
-    // The displacement is scaled by the share (the edge stretch only approximately).
-    DisplacementStats& d = out.refineDisplacement;
-    for (double* v :
-         {&d.meanMm, &d.maxMm, &d.maxLaplacianMm, &d.maxEdgeDifferenceMm, &d.maxEdgeStretch})
-      *v *= out.stage2Share;
-  }
-  warnIfCrossing(untangled || out.stage2Share < 1, out);
+  warnIfCrossing(untangled || out.refinementShare < 1, out);
   out.timings.fullMs = msSince(t0) - out.timings.prepareMs;
   return Status();
 }
