@@ -187,28 +187,13 @@ test("the worker handler answers every request once, in order, and 'crashed' aft
 });
 
 test("preloaded models are loaded by the worker before they are asked for, once each", async () => {
-  // A copy the test deletes once the worker is up: loadModel can only succeed from the preload.
   const dir = mkdtempSync(join(tmpdir(), "bodyfit-preload-"));
   const copy = join(dir, "female.bfmodel");
   copyFileSync(modelPath("female"), copy);
   const missing = join(dir, "missing.bfmodel");
   const worker = await createBodyfitWorker({ preload: [copy, missing] });
   try {
-    const posted = [];
-    const handle = createWorkerHandler((message) => posted.push(message));
-    await handle({ type: "init", id: 1, preload: [copy] }); // resolves once the preload is loaded
-    rmSync(copy);
-    await handle({ type: "loadModel", id: 2, modelId: 1, url: copy });
-    await handle({ type: "loadModel", id: 3, modelId: 2, url: copy });
-    assert.deepEqual(
-      posted.map((m) => m.type),
-      ["ready", "model", "error"],
-    );
-    assert.equal(posted[1].info.sex, "female");
-    assert.deepEqual(new Uint8Array(posted[1].bytes), await modelBytes("female"));
-    assert.equal(posted[2].error.code, "Io"); // the second load fetched, and the file is gone
-
-    // Through the client: the preloaded model, the same bodies as one loaded from bytes.
+    // Through the client: the preloaded model gives the bodies of one loaded from bytes.
     const preloaded = await worker.loadModel(copy);
     const fromBytes = await worker.loadModel(await modelBytes("female"));
     const a = await preloaded.estimate(inputs.five, { stages: "full" });
@@ -223,6 +208,22 @@ test("preloaded models are loaded by the worker before they are asked for, once 
     assert.equal(worker.restarts, 1);
     const after = await preloaded.estimate(inputs.five, { stages: "full" });
     assert.deepEqual(after.positions, a.positions);
+
+    // The handler: the file is deleted once init (and so the preload) is done, so the first
+    // loadModel can only succeed from the preload; the second fetches, and fails.
+    const posted = [];
+    const handle = createWorkerHandler((message) => posted.push(message));
+    await handle({ type: "init", id: 1, preload: [copy] }); // resolves once the preload is loaded
+    rmSync(copy);
+    await handle({ type: "loadModel", id: 2, modelId: 1, url: copy });
+    await handle({ type: "loadModel", id: 3, modelId: 2, url: copy });
+    assert.deepEqual(
+      posted.map((m) => m.type),
+      ["ready", "model", "error"],
+    );
+    assert.equal(posted[1].info.sex, "female");
+    assert.deepEqual(new Uint8Array(posted[1].bytes), await modelBytes("female"));
+    assert.equal(posted[2].error.code, "Io");
   } finally {
     worker.dispose();
     rmSync(dir, { recursive: true, force: true });

@@ -125,9 +125,9 @@ class Fields {
   std::string where_;
 };
 
-// Out of line ([[gnu::noinline]]), as readArmVertices: V8 compiles a wasm function whole and
-// recompiles a hot one with its optimising compiler, and inlined, these loops made fromJson (30 KB
-// of wasm) hot during a first page load.
+// Out of line ([[gnu::noinline]]), as readArmVertices: V8 compiles a wasm function whole, and a
+// hot one again, whole, with its optimising compiler; out of line, what a hot loop makes it
+// recompile is a small function, not fromJson (30 KB of wasm).
 [[gnu::noinline]] Status parseLandmark(const json& j, Landmark& l) {
   if (!j.is_object()) return bad("a landmark is not an object");
   Fields f(j, "landmark");
