@@ -73,6 +73,9 @@ export function checkOptions(options) {
   return { stages, explain, timeBudgetMs: timeBudgetMs ?? 0 };
 }
 
+/** "https://…", "file:…": a string that names its URL scheme (else a path, or a relative URL). */
+const hasScheme = (text) => /^[a-z][a-z0-9+.-]*:/i.test(text);
+
 /** TypeError unless `source` is a non-empty string or a URL. */
 function checkLocation(source) {
   if (typeof source !== "string" && !(source instanceof URL))
@@ -92,7 +95,7 @@ export function resolveLocation(source) {
   checkLocation(source);
   if (source instanceof URL) return source.href;
   const base = globalThis.location?.href;
-  if (isNode && !/^[a-z][a-z0-9+.-]*:/i.test(source)) return source;
+  if (isNode && !hasScheme(source)) return source;
   try {
     return new URL(source, base).href;
   } catch {
@@ -119,7 +122,7 @@ export async function readSource(source) {
   if (source instanceof Uint8Array || source instanceof ArrayBuffer)
     return asBytes(source, "model");
   checkLocation(source);
-  const isUrlString = typeof source === "string" && /^[a-z][a-z0-9+.-]*:/i.test(source);
+  const isUrlString = typeof source === "string" && hasScheme(source);
   if (isNode) {
     if (source instanceof URL && source.protocol === "file:") return readPath(source);
     if (typeof source === "string" && !isUrlString) return readPath(source);

@@ -46,6 +46,13 @@ export function createWorkerHandler(post) {
   const preloaded = new Map();
   let queue = Promise.resolve();
 
+  /** Marks the module dead when `e` is a trap (WebAssembly.RuntimeError); true if it was. */
+  function noteCrash(e) {
+    if (!(e instanceof WebAssembly.RuntimeError)) return false;
+    crashed = `the wasm module crashed: ${e.message}`;
+    return true;
+  }
+
   /** {model, bytes} of a URL: the preloaded one if there is one, else fetched now. */
   async function modelFromUrl(url) {
     const preload = preloaded.get(url);
@@ -68,22 +75,22 @@ export function createWorkerHandler(post) {
         case "loadModel": {
           models.get(request.modelId)?.dispose();
           models.delete(request.modelId);
-          if (request.url === undefined) {
-            const model = bodyfit.loadModelBytes(request.bytes);
-            models.set(request.modelId, model);
-            const info = modelInfo(model);
-            return post({ type: "model", id, modelId: request.modelId, info }, transfers(info));
-          }
-          // Fetched here; the bytes go back so the client can reload the model after a crash.
-          const { model, bytes } = await modelFromUrl(request.url);
+          // A URL is fetched here (or was preloaded); its bytes go back, so the client can
+          // reload the model after a crash.
+          const fromUrl = request.url !== undefined;
+          const { model, bytes } = fromUrl
+            ? await modelFromUrl(request.url)
+            : { model: bodyfit.loadModelBytes(request.bytes) };
           models.set(request.modelId, model);
           const info = modelInfo(model);
-          const buffer =
-            bytes.byteLength === bytes.buffer.byteLength ? bytes.buffer : bytes.slice().buffer;
-          return post({ type: "model", id, modelId: request.modelId, info, bytes: buffer }, [
-            ...transfers(info),
-            buffer,
-          ]);
+          const response = { type: "model", id, modelId: request.modelId, info };
+          const transfer = transfers(info);
+          if (fromUrl) {
+            response.bytes =
+              bytes.byteLength === bytes.buffer.byteLength ? bytes.buffer : bytes.slice().buffer;
+            transfer.push(response.bytes);
+          }
+          return post(response, transfer);
         }
         case "estimate": {
           const model = models.get(request.modelId);
@@ -102,10 +109,7 @@ export function createWorkerHandler(post) {
           throw new TypeError(`unknown request type '${type}'`);
       }
     } catch (e) {
-      if (e instanceof WebAssembly.RuntimeError) {
-        crashed = `the wasm module crashed: ${e.message}`;
-        return post({ type: "crashed", id, message: crashed });
-      }
+      if (noteCrash(e)) return post({ type: "crashed", id, message: crashed });
       return post({ type: "error", id, error: errorToData(e) });
     }
   }
@@ -124,8 +128,7 @@ export function createWorkerHandler(post) {
         try {
           return { model: bodyfit.loadModelBytes(b), bytes: b };
         } catch (e) {
-          if (e instanceof WebAssembly.RuntimeError)
-            crashed = `the wasm module crashed: ${e.message}`;
+          noteCrash(e); // loading runs outside handle(): a trap must still end the module
           throw e;
         }
       });

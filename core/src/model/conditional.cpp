@@ -12,6 +12,14 @@ using Eigen::VectorXd;
 
 namespace {
 
+// The given measurements' rows in the joint (weights, measurements) vector.
+std::vector<Eigen::Index> jointIndices(const ShapeModel& model, const std::vector<int>& given) {
+  const Eigen::Index k = static_cast<Eigen::Index>(model.components());
+  std::vector<Eigen::Index> idx(given.size());
+  for (std::size_t a = 0; a < given.size(); ++a) idx[a] = k + given[a];
+  return idx;
+}
+
 // Σ_SS of the given measurements with the model's ridge, (λ + jitter)·diag(Σ_SS), on its
 // diagonal: what conditioning solves with, so the prediction and its expected error share it.
 MatrixXd ridgedGivenBlock(const ShapeModel& model, const std::vector<Eigen::Index>& idx) {
@@ -28,8 +36,7 @@ Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<i
   const Eigen::Index m = static_cast<Eigen::Index>(model.measurementCount());
   const MatrixXd& cov = model.jointCovariance();
   const VectorXd& mean = model.jointMean();
-  std::vector<Eigen::Index> idx(given.size());
-  for (std::size_t a = 0; a < given.size(); ++a) idx[a] = k + given[a];
+  const std::vector<Eigen::Index> idx = jointIndices(model, given);
   const MatrixXd sxs = cov(Eigen::all, idx);  // every variable against the given ones
   VectorXd ds(static_cast<Eigen::Index>(idx.size()));
   for (std::size_t a = 0; a < idx.size(); ++a) ds[a] = values[a] - mean[idx[a]];
@@ -52,8 +59,7 @@ Conditional conditionOnMeasurements(const ShapeModel& model, const std::vector<i
 double expectedConditionalVertexRms(const ShapeModel& model, const std::vector<int>& given) {
   const Eigen::Index k = static_cast<Eigen::Index>(model.components());
   const MatrixXd& cov = model.jointCovariance();
-  std::vector<Eigen::Index> idx(given.size());
-  for (std::size_t a = 0; a < given.size(); ++a) idx[a] = k + given[a];
+  const std::vector<Eigen::Index> idx = jointIndices(model, given);
   // The error of w_hat = μ_W + G (s − μ_S), with conditionOnMeasurements' gain G (its ridge
   // included): E[e eᵀ] = Σ_WW − G Σ_SW − Σ_WS Gᵀ + G Σ_SS Gᵀ.
   const MatrixXd sws = cov(Eigen::seqN(0, k), idx);
