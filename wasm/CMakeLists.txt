@@ -42,8 +42,17 @@ set_target_properties(bodyfit_wasm PROPERTIES
 # Compile and link with the same flags: exception handling must be on in both.
 target_compile_options(bodyfit_wasm PRIVATE ${wasm_flags})
 target_compile_options(bodyfit_core PRIVATE ${wasm_flags})
+# Binaryen's -O3 inlines every function that has one caller, whatever its size, and it does not
+# see LLVM's [[gnu::noinline]]: the out-of-line loops of the model reader (model_file.cpp,
+# measurement_set.cpp) were back inside fromBytes (35 KB) and fromJson (30 KB). V8 tiers a hot
+# wasm function up whole, in the background, so loading a model cost 0.82-0.88 s of optimising
+# compiles (node --trace-wasm-compilation-times), mostly of functions that run once, beside the
+# page's first frame on 2 cores. Above 200 (Binaryen's size units; its default for other inlining
+# is 20) a function keeps its own body: 0.52-0.56 s; estimates unchanged (bench/wasm_bench.mjs).
+set(wasm_link_flags -sBINARYEN_EXTRA_PASSES=--one-caller-inline-max-function-size=200)
 target_link_options(bodyfit_wasm PRIVATE
   ${wasm_flags}
+  ${wasm_link_flags}
   --bind
   -sMODULARIZE=1
   -sEXPORT_ES6=1

@@ -125,9 +125,10 @@ class Fields {
   std::string where_;
 };
 
-// Out of line ([[gnu::noinline]]), as readArmVertices: V8 compiles a wasm function whole, and a
-// hot one again, whole, with its optimising compiler; out of line, what a hot loop makes it
-// recompile is a small function, not fromJson (30 KB of wasm).
+// Out of line ([[gnu::noinline]], and wasm/CMakeLists.txt's inlining limit), as readArmVertices:
+// V8 compiles a wasm function whole, and a hot one again, whole, with its optimising compiler;
+// out of line, what a hot loop makes it recompile is a small function, not fromJson (10 KB of
+// wasm; 30 KB with the loops inlined).
 [[gnu::noinline]] Status parseLandmark(const json& j, Landmark& l) {
   if (!j.is_object()) return bad("a landmark is not an object");
   Fields f(j, "landmark");

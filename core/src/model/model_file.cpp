@@ -35,9 +35,10 @@ std::string dumpSafe(const ordered_json& j) {
 
 std::size_t align4(std::size_t n) { return (n + 3) & ~std::size_t{3}; }
 
-// The loops over a file's bytes and arrays are kept out of line ([[gnu::noinline]]). V8 compiles
-// a wasm function whole, and a hot one again, whole, with its optimising compiler: out of line,
-// what a hot loop makes it recompile is a small function, not fromBytes (35 KB of wasm).
+// The loops over a file's bytes and arrays are kept out of line ([[gnu::noinline]]; in the wasm
+// build Binaryen's inliner also needs wasm/CMakeLists.txt's limit). V8 compiles a wasm function
+// whole, and a hot one again, whole, with its optimising compiler: out of line, what a hot loop
+// makes it recompile is a small function, not fromBytes (25 KB of wasm).
 
 // Nesting depth of JSON text, outside strings (a pre-check: the parser itself is iterative).
 [[gnu::noinline]] int jsonDepth(const std::string& text) {
