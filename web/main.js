@@ -2,7 +2,7 @@
 // State is mirrored on <body data-state="loading|ready|error"> and on window.__bodyfit (a test
 // hook). While a slider moves, a linear estimate runs once per frame; on release, the full one.
 import { WorkerCrashedError } from "bodyfit";
-import { kErrorText, kDefaultErrorText, errorCode } from "./error_text.js";
+import { kErrorText, errorCode } from "./error_text.js";
 import { renderFitSummary } from "./fit_summary.js";
 import { statusText } from "./status_line.js";
 import { wireDropTarget } from "./drop_target.js";
@@ -10,8 +10,9 @@ import { MeasurementEditor } from "./editor.js";
 import { Engine } from "./engine.js";
 import { kPresets, kDefaultPreset, presetValues } from "./presets.js";
 import { encodeState, decodeState } from "./url_state.js";
-import { labelOf, rangeOf, quantise } from "./measurements.js";
-import { unitOf, formatNumber, formatValue } from "./units.js";
+import { labelOf, rangeOf, quantise, acceptMeasurements } from "./measurements.js";
+import { NoticePanel } from "./notice_panel.js";
+import { copyText } from "./clipboard.js";
 import { measurementsJson, parseMeasurementsJson, download } from "./measurements_file.js";
 
 // Round-trip times kept per stage for the medians in the status line and the test hook.
@@ -25,10 +26,6 @@ const ui = {
   errorMessage: $("error-message"),
   errorDetail: $("error-detail"),
   retry: $("retry"),
-  notice: $("notice"),
-  noticeText: $("notice-text"),
-  noticeRetry: $("notice-retry"),
-  noticeClose: $("notice-close"),
   editor: $("editor"),
   presets: $("preset-buttons"),
   reset: $("reset"),
@@ -59,7 +56,6 @@ let model = null; // the WorkerModel of state.sex
 let lastResult = null;
 let lastShownSequence = 0;
 let dragFrame = 0;
-let retryAction = null;
 let crashesInARow = 0;
 
 const hook = {
@@ -95,6 +91,16 @@ const hook = {
   crashWorkerForTesting: () => engine.crashForTesting() && (run("full"), true),
 };
 window.__bodyfit = hook;
+
+const notices = new NoticePanel(
+  {
+    panel: $("notice"),
+    text: $("notice-text"),
+    retry: $("notice-retry"),
+    close: $("notice-close"),
+  },
+  (error) => (hook.error = error),
+);
 
 const editor = new MeasurementEditor(ui.editor, {
   onValue(name, value, phase) {
@@ -177,7 +183,7 @@ async function run(stages) {
     answer = await engine.estimate(current, measurements, stages);
   } catch (err) {
     if (err instanceof WorkerCrashedError) crashesInARow++;
-    if (current === model) showNotice(err, () => retryAfter(err));
+    if (current === model) notices.show(err, () => retryAfter(err));
     updateStatus();
     return;
   }
@@ -196,7 +202,7 @@ async function run(stages) {
     timings[stages].push(ms);
     if (timings[stages].length > kTimingWindow) timings[stages].shift();
   }
-  if (hook.error?.code === "WorkerCrashed" && stages === "full") hideNotice();
+  if (hook.error?.code === "WorkerCrashed" && stages === "full") notices.hide();
   mark("result");
   showResult(answer.result);
   updateStatus();
@@ -214,7 +220,7 @@ async function retryAfter(err) {
       useModel(await engine.model(state.sex));
       renderEditor();
     } catch (loadErr) {
-      showNotice(loadErr, () => retryAfter(loadErr));
+      notices.show(loadErr, () => retryAfter(loadErr));
       return;
     }
   }
@@ -262,7 +268,7 @@ function showTapes() {
   viewer.setTapes(lastResult.explain, state.included, state.focused);
 }
 
-// ---- status, notices, errors -----------------------------------------------------------------
+// ---- status and errors ----------------------------------------------------------------------
 
 function updateStatus(running) {
   if (hook.state === "error") return;
@@ -275,27 +281,6 @@ function updateStatus(running) {
     vertices: lastResult ? lastResult.positions.length / 3 : null,
   });
   document.body.dataset.busy = String(engine.pending > 0);
-}
-
-/** A non-fatal problem: the body stays, a message (and maybe Retry) shows over the viewer. */
-function showNotice(errOrText, retry = null) {
-  const isText = typeof errOrText === "string";
-  if (!isText) {
-    const code = errorCode(errOrText);
-    hook.error = { code, message: errOrText?.message ?? String(errOrText) };
-    console.warn("bodyfit:", errOrText);
-  }
-  ui.noticeText.textContent = isText
-    ? errOrText
-    : (kErrorText[hook.error.code] ?? kDefaultErrorText);
-  retryAction = retry;
-  ui.noticeRetry.hidden = retry === null;
-  ui.notice.hidden = false;
-}
-
-function hideNotice() {
-  ui.notice.hidden = true;
-  retryAction = null;
 }
 
 function setState(value) {
@@ -352,27 +337,9 @@ function applyPreset(id) {
  * set; the rest is reported, never sent. Returns false when nothing was usable.
  */
 function applyMeasurements(values, source) {
-  const accepted = {};
-  const problems = [];
-  for (const [name, value] of Object.entries(values)) {
-    const m = model.measurements.find((x) => x.name === name);
-    if (!m) {
-      problems.push(`unknown measurement "${name}"`);
-      continue;
-    }
-    const { min, max } = rangeOf(m);
-    const unit = unitOf(m, state.units);
-    if (!(value >= min && value <= max)) {
-      problems.push(
-        `${labelOf(name)} ${formatValue(value, unit)} is outside ` +
-          `${formatNumber(min, unit)}–${formatValue(max, unit)}`,
-      );
-      continue;
-    }
-    accepted[name] = quantise(value, name);
-  }
+  const { accepted, problems } = acceptMeasurements(values, model.measurements, state.units);
   if (Object.keys(accepted).length === 0) {
-    showNotice(
+    notices.show(
       `Nothing usable in the ${source}${problems.length ? `: ${problems.join("; ")}` : ""}.`,
     );
     return false;
@@ -380,7 +347,7 @@ function applyMeasurements(values, source) {
   state.values = { ...state.values, ...accepted };
   state.included = new Set(Object.keys(accepted));
   editor.clearErrors();
-  if (problems.length) showNotice(`Ignored from the ${source}: ${problems.join("; ")}.`);
+  if (problems.length) notices.show(`Ignored from the ${source}: ${problems.join("; ")}.`);
   return true;
 }
 
@@ -397,7 +364,7 @@ async function switchSex(sex) {
     state.sex = hook.sex; // the body on screen is still the other model's
     renderEditor();
     updateStatus();
-    showNotice(err, () => switchSex(sex));
+    notices.show(err, () => switchSex(sex));
     return;
   }
   if (state.sex !== sex) return; // switched again meanwhile
@@ -411,7 +378,7 @@ async function switchSex(sex) {
       clamped.push(labelOf(name));
     }
   }
-  if (clamped.length) showNotice(`Adjusted to the ${sex} model's range: ${clamped.join(", ")}.`);
+  if (clamped.length) notices.show(`Adjusted to the ${sex} model's range: ${clamped.join(", ")}.`);
   await commit();
 }
 
@@ -468,7 +435,7 @@ async function load() {
   if (!(link?.measurements && applyMeasurements(link.measurements, "link"))) {
     applyPreset(kDefaultPreset);
   }
-  if (link?.problems?.length) showNotice(`Ignored from the link: ${link.problems.join(", ")}.`);
+  if (link?.problems?.length) notices.show(`Ignored from the link: ${link.problems.join(", ")}.`);
   renderEditor();
   updateUrl();
   // The linear estimate is on screen within milliseconds; the full one settles it right after.
@@ -532,7 +499,7 @@ async function exportAs(kind) {
       );
     }
   } catch (err) {
-    showNotice(`The ${kind.toUpperCase()} export failed: ${err.message}`);
+    notices.show(`The ${kind.toUpperCase()} export failed: ${err.message}`);
   }
 }
 
@@ -541,7 +508,7 @@ async function importFile(file) {
   try {
     parsed = parseMeasurementsJson(await file.text());
   } catch (err) {
-    showNotice(`Could not import ${file.name}: ${err.message}.`);
+    notices.show(`Could not import ${file.name}: ${err.message}.`);
     return;
   }
   if (parsed.sex && parsed.sex !== state.sex) await switchSex(parsed.sex);
@@ -550,18 +517,7 @@ async function importFile(file) {
 
 async function copyLink() {
   updateUrl();
-  let copied = false;
-  try {
-    await navigator.clipboard.writeText(location.href);
-    copied = true;
-  } catch {
-    // No clipboard permission (an insecure origin, a headless browser): the older path.
-    const area = Object.assign(document.createElement("textarea"), { value: location.href });
-    document.body.append(area);
-    area.select();
-    copied = document.execCommand("copy");
-    area.remove();
-  }
+  const copied = await copyText(location.href);
   ui.copyFeedback.textContent = copied ? "Link copied" : "Copy the address bar to share";
   setTimeout(() => (ui.copyFeedback.textContent = ""), 3000);
 }
@@ -570,7 +526,7 @@ function wireControls() {
   createPresetButtons();
   ui.reset.addEventListener("click", () => {
     applyPreset(kDefaultPreset);
-    hideNotice();
+    notices.hide();
     commit();
   });
   for (const input of document.querySelectorAll('input[name="sex"]')) {
@@ -596,12 +552,6 @@ function wireControls() {
     button.addEventListener("click", () => exportAs(button.dataset.export));
   }
   ui.retry.addEventListener("click", start);
-  ui.noticeRetry.addEventListener("click", () => {
-    const action = retryAction;
-    hideNotice();
-    action?.();
-  });
-  ui.noticeClose.addEventListener("click", hideNotice);
   ui.copyLink.addEventListener("click", copyLink);
   ui.importFile.addEventListener("change", () => {
     const [file] = ui.importFile.files;

@@ -1,5 +1,6 @@
 // What the page knows about a measurement beyond the model's own description: its label, its
 // group in the editor, its allowed range, and how close an achieved value is to the requested one.
+import { unitOf, formatNumber, formatValue } from "./units.js";
 
 export const kGroups = [
   { id: "lengths", title: "Lengths and heights", kinds: ["height", "euclidean", "geodesic"] },
@@ -34,6 +35,34 @@ export function rangeOf(measurement) {
   if (Number.isFinite(measurement.min)) min = Math.max(min, measurement.min);
   if (Number.isFinite(measurement.max)) max = Math.min(max, measurement.max);
   return { min: Math.max(min, 0.1 * mean), max };
+}
+
+/**
+ * Measurements from a link or a file (name → value, model units), checked against a model's
+ * `measurements`: {accepted: name → quantised value, problems: [sentence]} for unknown names and
+ * values outside rangeOf, worded in `units` ('metric' | 'imperial').
+ */
+export function acceptMeasurements(values, measurements, units) {
+  const accepted = {};
+  const problems = [];
+  for (const [name, value] of Object.entries(values)) {
+    const m = measurements.find((x) => x.name === name);
+    if (!m) {
+      problems.push(`unknown measurement "${name}"`);
+      continue;
+    }
+    const { min, max } = rangeOf(m);
+    const unit = unitOf(m, units);
+    if (!(value >= min && value <= max)) {
+      problems.push(
+        `${labelOf(name)} ${formatValue(value, unit)} is outside ` +
+          `${formatNumber(min, unit)}–${formatValue(max, unit)}`,
+      );
+      continue;
+    }
+    accepted[name] = quantise(value, name);
+  }
+  return { accepted, problems };
 }
 
 /** 'within' | 'near' | 'outside' for an achieved value against the requested one. */

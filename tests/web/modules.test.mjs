@@ -11,7 +11,14 @@ import {
   fromDisplay,
 } from "../../web/units.js";
 import { encodeState, decodeState } from "../../web/url_state.js";
-import { fitClass, rangeOf, labelOf, groupOf, quantise } from "../../web/measurements.js";
+import {
+  fitClass,
+  rangeOf,
+  labelOf,
+  groupOf,
+  quantise,
+  acceptMeasurements,
+} from "../../web/measurements.js";
 import { kPresets, presetValues } from "../../web/presets.js";
 import { parseMeasurementsJson, kMeasurementsFormat } from "../../web/measurements_file.js";
 
@@ -58,6 +65,24 @@ test("ranges: population mean ± 4 SD, narrowed by the model's plausible range",
   assert.equal(groupOf(girth), "girths");
   assert.equal(groupOf(mass), "mass");
   assert.equal(groupOf({ kind: "geodesic" }), "lengths");
+});
+
+test("measurements from a link or file: known names within range are kept, the rest worded", () => {
+  const model = [
+    { ...girth, populationMean: 800, populationSd: 100 },
+    { ...mass, populationMean: 70, populationSd: 10 },
+  ];
+  const values = { waist_circumference: 812.3456, body_mass: 300, wingspan: 1700 };
+  const metric = acceptMeasurements(values, model, "metric");
+  assert.deepEqual(metric.accepted, { waist_circumference: 812.35 }); // quantised to 0.01 mm
+  assert.deepEqual(metric.problems, [
+    "Body mass 300.0 kg is outside 30.0–110.0 kg",
+    'unknown measurement "wingspan"',
+  ]);
+  const imperial = acceptMeasurements({ waist_circumference: 1300 }, model, "imperial");
+  assert.deepEqual(imperial.accepted, {});
+  assert.deepEqual(imperial.problems, ["Waist circumference 51.2 in is outside 15.7–47.2 in"]);
+  assert.deepEqual(acceptMeasurements({}, model, "metric"), { accepted: {}, problems: [] });
 });
 
 test("URL fragment: state → text → the same state", () => {
