@@ -53,13 +53,17 @@ export function createWorkerHandler(post) {
     return true;
   }
 
+  /** {model, bytes}: a model loaded from its file's bytes, which the client keeps for restarts. */
+  function loadBytes(bytes) {
+    return { model: bodyfit.loadModelBytes(bytes), bytes };
+  }
+
   /** {model, bytes} of a URL: the preloaded one if there is one, else fetched now. */
   async function modelFromUrl(url) {
     const preload = preloaded.get(url);
     preloaded.delete(url);
     if (preload) return preload;
-    const bytes = await readSource(url);
-    return { model: bodyfit.loadModelBytes(bytes), bytes };
+    return loadBytes(await readSource(url));
   }
 
   async function handle(request) {
@@ -126,7 +130,7 @@ export function createWorkerHandler(post) {
         if (bodyfit === null || crashed !== null) throw new Error("the module did not start");
         const b = await bytes;
         try {
-          return { model: bodyfit.loadModelBytes(b), bytes: b };
+          return loadBytes(b);
         } catch (e) {
           noteCrash(e); // loading runs outside handle(): a trap must still end the module
           throw e;

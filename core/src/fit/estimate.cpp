@@ -274,7 +274,7 @@ void warnIfCrossing(bool untangled, Estimate& out) {
   const std::size_t basePairs = untangler->countPairs(base);
   if (out.intersectingPairsAfter <= basePairs) return;
   const std::size_t fullPairs = out.intersectingPairsAfter;
-  const Mesh full = out.mesh;
+  const Mesh& full = out.mesh;  // replaced only once the best share is chosen
   struct Candidate {
     Mesh body;
     fit::UntangleReport report;
@@ -479,8 +479,8 @@ Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
   }
   if (!keepGoing("linear", 1)) return cancelled();
   const VectorXd start1 = fit::robustStart(impl, r, options, weights);
-  const Mesh linearBody = backOff ? model.reconstruct(weights) : Mesh{};
-  if (options.keepStages) keepStage(EstimateStages::kLinear, model.reconstruct(weights));
+  const Mesh linearBody = backOff || options.keepStages ? model.reconstruct(weights) : Mesh{};
+  if (options.keepStages) keepStage(EstimateStages::kLinear, linearBody);
 
   if (options.stages != EstimateStages::kLinear) {
     fit::runStage1(impl, r, options, start1, weights, out);
