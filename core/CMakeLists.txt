@@ -29,3 +29,15 @@ add_library(bodyfit_core STATIC
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_core PRIVATE -Wall -Wextra -Wpedantic)
+
+# Size recommendation: the sizing model, size charts and the recommendation. It needs neither the
+# mesh model nor the measurer, so a sizing-only build links just this and the status type.
+add_library(bodyfit_sizing STATIC
+  src/sizing/sizing_model.cpp
+  src/sizing/size_chart.cpp
+  src/sizing/recommend.cpp
+  src/sizing/from_shape_model.cpp
+)
+target_include_directories(bodyfit_sizing PUBLIC include PRIVATE src)
+target_link_libraries(bodyfit_sizing PUBLIC bodyfit_core)
+target_compile_options(bodyfit_sizing PRIVATE -Wall -Wextra -Wpedantic)

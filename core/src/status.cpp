@@ -24,6 +24,8 @@ const char* errorCodeName(ErrorCode code) {
       return "Io";
     case ErrorCode::kCancelled:
       return "Cancelled";
+    case ErrorCode::kSizeChart:
+      return "SizeChart";
   }
   return "Unknown";
 }

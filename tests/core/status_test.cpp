@@ -23,10 +23,11 @@ TEST(ErrorCodeNameTest, EveryCodeHasItsStableName) {
       {ErrorCode::kTopology, "Topology"},
       {ErrorCode::kIo, "Io"},
       {ErrorCode::kCancelled, "Cancelled"},
+      {ErrorCode::kSizeChart, "SizeChart"},
   };
   for (const auto& [code, name] : expected) EXPECT_EQ(errorCodeName(code), name);
-  // The list above must stay exhaustive: kCancelled is the last enumerator.
-  EXPECT_EQ(static_cast<int>(ErrorCode::kCancelled) + 1, static_cast<int>(expected.size()));
+  // The list above must stay exhaustive: kSizeChart is the last enumerator.
+  EXPECT_EQ(static_cast<int>(ErrorCode::kSizeChart) + 1, static_cast<int>(expected.size()));
 }
 
 TEST(StatusTest, DefaultIsOk) {

@@ -24,9 +24,10 @@ enum class ErrorCode {
   kTopology,               // a mesh is not closed / manifold / consistently oriented as required
   kIo,                     // a file could not be read or written (tools only; the core does no I/O)
   kCancelled,              // the caller asked to stop
+  kSizeChart,              // a size chart is malformed or inconsistent (the message names the field)
 };
 // The last enumerator, for code that lists every code (keep it in step when adding one).
-inline constexpr ErrorCode kLastErrorCode = ErrorCode::kCancelled;
+inline constexpr ErrorCode kLastErrorCode = ErrorCode::kSizeChart;
 
 // The stable string name of a code, e.g. "InvalidArgument".
 const char* errorCodeName(ErrorCode code);
