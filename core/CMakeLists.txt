@@ -37,6 +37,7 @@ add_library(bodyfit_sizing STATIC
   src/sizing/size_chart.cpp
   src/sizing/recommend.cpp
   src/sizing/from_shape_model.cpp
+  src/sizing/sizing_json.cpp
 )
 target_include_directories(bodyfit_sizing PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_sizing PUBLIC bodyfit_core)

@@ -179,4 +179,13 @@ struct Recommendation {
 Result<Recommendation> recommendSize(const SizingModel& model, const SizeChart& chart,
                                      const SizeRequest& request);
 
+// The recommendation as JSON, the one shape the CLI prints and the JS API returns (camelCase keys;
+// intervals as {lo, hi} in mm with null for an open end; `noSizeFits` null when a size fits;
+// `posterior` {name: {mean, sd}}). Numbers are rounded to 0.01 mm and probabilities to 1e-4.
+std::string recommendationToJson(const Recommendation& recommendation);
+// A chart as the engine read it (mm): name, garment, sex, sizeSystem, sizeGroup, unit, primary,
+// dimensions [{measurement, role, weight, definitionNote}], sizes [{label, body {name: {lo, hi}},
+// garment {name: mm}, stretch}].
+std::string sizeChartToJson(const SizeChart& chart);
+
 }  // namespace bodyfit
