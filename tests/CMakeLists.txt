@@ -26,8 +26,10 @@ add_executable(bodyfit_tests
   core/estimate_test.cpp
   core/untangle_test.cpp
   core/eval_test.cpp
+  core/sizing_test.cpp
+  core/sizing_cli_test.cpp
 )
-target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools GTest::gtest_main)
+target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools bodyfit_sizing GTest::gtest_main)
 # Tests may reach private core headers (geometry/plane_cut.h ...) to test them directly.
 target_include_directories(bodyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/core/src)
 target_compile_definitions(bodyfit_tests PRIVATE

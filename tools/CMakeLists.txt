@@ -18,9 +18,12 @@ add_library(bodyfit_tools STATIC
   cli/cmd_population.cpp
   eval/eval.cpp
   cli/cmd_eval.cpp
+  sizing/ansur_charts.cpp
+  sizing/sizing_eval.cpp
+  cli/cmd_size.cpp
 )
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(bodyfit_tools PUBLIC bodyfit_core nlohmann_json::nlohmann_json)
+target_link_libraries(bodyfit_tools PUBLIC bodyfit_core bodyfit_sizing nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_tools PRIVATE -Wall -Wextra)
 target_compile_definitions(bodyfit_tools PRIVATE BODYFIT_VERSION="${PROJECT_VERSION}")
 

@@ -20,8 +20,6 @@ namespace bodyfit::cli {
 namespace fs = std::filesystem;
 using nlohmann::ordered_json;
 
-namespace {
-
 Result<ShapeModel> loadModel(const Args& args) {
   if (!args.has("model"))
     return Status(ErrorCode::kInvalidArgument,
@@ -47,6 +45,8 @@ Result<MeasurementValues> readMeasurements(const std::string& path) {
   }
   return values;
 }
+
+namespace {
 
 ordered_json reportJson(const Estimate& e) {
   ordered_json r;

@@ -4,7 +4,9 @@
 #include <string>
 
 #include "bodyfit/body_basis.h"
+#include "bodyfit/estimate.h"
 #include "bodyfit/measure.h"
+#include "bodyfit/model.h"
 #include "cli/args.h"
 
 namespace bodyfit::cli {
@@ -31,6 +33,16 @@ int runBuildModels(const Args& args);
 int runTrain(const Args& args);
 int runModelInfo(const Args& args);
 int runPopulation(const Args& args);
+
+// The mesh model named by --model (required), its path in any error.
+Result<ShapeModel> loadModel(const Args& args);
+// A JSON object {name: value} of measurements (mm; body_mass in kg).
+Result<MeasurementValues> readMeasurements(const std::string& path);
+
+int runSize(const Args& args);
+int runSizing(const Args& args);
+int runSizeCharts(const Args& args);
+int runEvalSizing(const Args& args);
 
 // data/measurements.json as the build copies it: <folder of the executable>/../data/.
 std::string defaultDefinitionsPath();

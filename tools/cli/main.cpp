@@ -69,6 +69,18 @@ commands:
         --ansur-stats data/ansur2_stats.json); writes the population JSON and prints fit
         statistics, the density calibration and the population-vs-ANSUR table
 
+  size --chart C.json (--sizing S.json | --model M) --measurements in.json
+       [--fit tight|regular|loose] [--in-stock S,M,...] [--entry-sd SD] [--ask-next 0|1]
+        the size recommendation as JSON: each size's probability and per-zone fit, best and
+        runner-up, "between two sizes", "no size fits", and which measurement to ask next
+  sizing --model M --out S.json [--sex female|male]
+        the sizing file of a mesh model (a few KB): what a recommendation needs, no mesh
+  size-charts [--ansur data/ansur2] [--out-dir data/size-charts]
+        the example charts, built ISO 8559-3-style from the even rows of ANSUR II
+  eval-sizing [--ansur data/ansur2] [--sizing-dir data/sizing] [--charts data/size-charts]
+              [--out docs/sizing] [--max-subjects N] [--threads 2]
+        the size-recommendation report, PREFIX.md and PREFIX.json, on the odd rows of ANSUR II
+
 options:
   -h, --help    this text
 )";
@@ -102,6 +114,10 @@ int main(int argc, char** argv) {
   if (a.command == "train") return runTrain(a);
   if (a.command == "model-info") return runModelInfo(a);
   if (a.command == "population") return runPopulation(a);
+  if (a.command == "size") return runSize(a);
+  if (a.command == "sizing") return runSizing(a);
+  if (a.command == "size-charts") return runSizeCharts(a);
+  if (a.command == "eval-sizing") return runEvalSizing(a);
   std::fprintf(stderr, "bodyfit: unknown command '%s'\n\n%s", a.command.c_str(), kUsage);
   return 2;
 }

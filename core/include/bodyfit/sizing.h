@@ -1,5 +1,5 @@
 // Size recommendation: from any subset of a shopper's measurements, which size of a garment fits,
-// how sure that is, and how each zone of the garment fits (docs/sizing.md).
+// how sure that is, and how each zone of the garment fits (docs/size-recommendation.md).
 //
 // Three pieces, each loaded from text and checked before use:
 //   SizingModel  the population's Gaussian over the catalogue measurements (names, definitions,
@@ -68,8 +68,8 @@ class SizingModel {
 class ShapeModel;
 
 // The sizing model of a mesh model: the measurement block of its joint Gaussian, its definitions
-// and plausible ranges, the default entry noise (docs/sizing.md: stature and body mass from
-// ANSUR II's self-reports against the measured values, girths and lengths assumed) and the
+// and plausible ranges, the default entry noise (docs/size-recommendation.md: stature and body mass
+// from ANSUR II's self-reports against the measured values, girths and lengths assumed) and the
 // measurements a shopper can take alone. `sex` "" reads it from the model's provenance.
 Result<SizingModel> sizingModelFromShapeModel(const ShapeModel& model, const std::string& sex = "");
 

@@ -11,7 +11,7 @@ namespace {
 
 // SDs of a shopper's own entry. Stature and body mass: the robust SD (1.4826 × MAD) of ANSUR II's
 // self-reported height and weight against the measured ones, 16–18 mm and 1.8–2.1 kg by sex
-// (docs/sizing.md). Girths and lengths taken at home: assumed 15 and 10 mm.
+// (docs/size-recommendation.md). Girths and lengths taken at home: assumed 15 and 10 mm.
 constexpr double kStatureSd = 17, kBodyMassSd = 2.0, kGirthSd = 15, kLengthSd = 10;
 
 // What a shopper can measure on themselves with a tape, without help: the ask-next candidates.

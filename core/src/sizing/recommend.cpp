@@ -1,7 +1,7 @@
-// recommendSize (docs/sizing.md): the posterior Gaussian over the catalogue given the entered
-// values and their measuring noise, posterior draws of the chart's dimensions (so correlated
-// girths move together), each draw's best size by a weighted cost, and the verdicts read off the
-// posterior.
+// recommendSize (docs/size-recommendation.md): the posterior Gaussian over the catalogue given the
+// entered values and their measuring noise, posterior draws of the chart's dimensions (so
+// correlated girths move together), each draw's best size by a weighted cost, and the verdicts read
+// off the posterior.
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
@@ -110,15 +110,13 @@ Layout layout(const SizingModel& model, const SizeChart& chart, FitPreference fi
   return l;
 }
 
-// One dimension's cost of a size for a body value x.
+// One dimension's cost of a size for a body value x. An open interval's pull to the middle uses a
+// usual width from its closed end, so it never beats a closed interval only by being open.
 double zoneCost(const BodyInterval& v, double x, double width) {
   if (v.hi && x > *v.hi) return kTightPenalty * std::pow((x - *v.hi) / width, 2);
   if (v.lo && x < *v.lo) return kLoosePenalty * std::pow((*v.lo - x) / width, 2);
-  if (v.lo && v.hi) {
-    const double half = 0.5 * (*v.hi - *v.lo);
-    return kCentrePull * std::pow((x - 0.5 * (*v.lo + *v.hi)) / half, 2);
-  }
-  return 0;
+  const double lo = v.lo ? *v.lo : *v.hi - width, hi = v.hi ? *v.hi : *v.lo + width;
+  return kCentrePull * std::pow((x - 0.5 * (lo + hi)) / (0.5 * (hi - lo)), 2);
 }
 
 // The posterior Gaussian of every measurement given the entered values with their noise.

@@ -9,8 +9,10 @@ namespace {
 
 using ordered_json = nlohmann::ordered_json;
 
-double rounded(double v, double step) { return std::round(v / step) * step; }
-double mm(double v) { return rounded(v, 0.01); }
+// Divides by a power of ten (exact) rather than multiplying by a step (0.053 would print as
+// 0.053000000000000005).
+double rounded(double v, double perUnit) { return std::round(v * perUnit) / perUnit; }
+double mm(double v) { return rounded(v, 100); }
 
 ordered_json end(const std::optional<double>& v) {
   return v ? ordered_json(mm(*v)) : ordered_json();
@@ -30,7 +32,7 @@ ordered_json zone(const ZoneFit& z) {
   j["predicted"] = mm(z.predicted);
   j["sd"] = mm(z.sd);
   j["interval"] = interval(z.interval);
-  j["insideProbability"] = rounded(z.insideProbability, 1e-4);
+  j["insideProbability"] = rounded(z.insideProbability, 1e4);
   j["level"] = fitLevelName(z.level);
   j["ease"] = end(z.ease);
   return j;
@@ -56,7 +58,7 @@ std::string recommendationToJson(const Recommendation& r) {
   for (const SizeFit& s : r.sizes) {
     ordered_json e;
     e["label"] = s.label;
-    e["probability"] = rounded(s.probability, 1e-4);
+    e["probability"] = rounded(s.probability, 1e4);
     e["inStock"] = s.inStock;
     e["zones"] = ordered_json::array();
     for (const ZoneFit& z : s.zones) e["zones"].push_back(zone(z));
@@ -66,7 +68,7 @@ std::string recommendationToJson(const Recommendation& r) {
   ordered_json ask = ordered_json::array();
   for (const AskNext& a : r.askNext)
     ask.push_back({{"measurement", a.measurement},
-                   {"expectedTopProbability", rounded(a.expectedTopProbability, 1e-4)}});
+                   {"expectedTopProbability", rounded(a.expectedTopProbability, 1e4)}});
   j["askNext"] = std::move(ask);
   ordered_json posterior = ordered_json::object();
   for (std::size_t i = 0; i < r.names.size(); ++i) {
