@@ -1,6 +1,6 @@
 # Native benchmarks (Google Benchmark). Run: build/bin/bodyfit_bench (or ./dev bench).
 find_package(benchmark REQUIRED)
-add_executable(bodyfit_bench measure_bench.cpp refine_bench.cpp estimate_bench.cpp
+add_executable(bodyfit_bench measure_bench.cpp refine_bench.cpp estimate_bench.cpp sizing_bench.cpp
   ${CMAKE_SOURCE_DIR}/tests/core/basis_fixture.cpp)
 set_target_properties(bodyfit_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 target_include_directories(bodyfit_bench PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_SOURCE_DIR}/core/src)

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "bodyfit/sizing.h"
 #include "sizing/json_fields.h"
@@ -34,11 +35,12 @@ constexpr double kClearlyOutside = 0.5;
 constexpr double kEdgeShare = 0.15;
 // Ask-next skips a measurement that explains under this share of every chart dimension's variance.
 constexpr double kMinExplained = 0.01;
-// Probabilists' Gauss–Hermite nodes and weights (5 points): E[f(t)], t ~ N(0, 1).
-constexpr double kNodes[] = {-2.856970013872806, -1.355626179974266, 0.0, 1.355626179974266,
-                             2.856970013872806};
-constexpr double kNodeWeights[] = {0.011257411327721, 0.222075922005613, 0.533333333333333,
-                                   0.222075922005613, 0.011257411327721};
+// How many candidates get the look-ahead (the rest explain less of the chart).
+constexpr std::size_t kLookAheadCandidates = 4;
+// Probabilists' Gauss–Hermite nodes and weights (3 points, exact for polynomials to degree 5):
+// E[f(t)], t ~ N(0, 1). Enough to rank the candidates.
+constexpr double kNodes[] = {-1.7320508075688772, 0.0, 1.7320508075688772};
+constexpr double kNodeWeights[] = {1.0 / 6, 2.0 / 3, 1.0 / 6};
 
 // Standard normal draws from a fixed seed: splitmix64 and Box–Muller, written here so native and
 // wasm builds draw the same numbers (std::normal_distribution differs between standard libraries).
@@ -110,15 +112,6 @@ Layout layout(const SizingModel& model, const SizeChart& chart, FitPreference fi
   return l;
 }
 
-// One dimension's cost of a size for a body value x. An open interval's pull to the middle uses a
-// usual width from its closed end, so it never beats a closed interval only by being open.
-double zoneCost(const BodyInterval& v, double x, double width) {
-  if (v.hi && x > *v.hi) return kTightPenalty * std::pow((x - *v.hi) / width, 2);
-  if (v.lo && x < *v.lo) return kLoosePenalty * std::pow((*v.lo - x) / width, 2);
-  const double lo = v.lo ? *v.lo : *v.hi - width, hi = v.hi ? *v.hi : *v.lo + width;
-  return kCentrePull * std::pow((x - 0.5 * (lo + hi)) / (0.5 * (hi - lo)), 2);
-}
-
 // The posterior Gaussian of every measurement given the entered values with their noise.
 struct Posterior {
   VectorXd mean;
@@ -155,44 +148,70 @@ MatrixXd choleskyFactor(const MatrixXd& cov) {
 }
 
 // For draws x = mean + L z (z the fixed normals' first `count` rows): how often each in-stock size
-// is the best, and the mean per-zone cost of every size.
+// is the best, and per size and zone the mean cost and the share of draws inside the interval.
 struct DrawStats {
   std::vector<double> probability;        // per size
   std::vector<std::vector<double>> cost;  // [size][dimension], mean over draws
   std::vector<std::vector<double>> inside;
 };
 
+// One zone's interval in the form the inner loop reads: open ends as ±infinity, and the middle and
+// half width of the pull (an open interval's pull uses a usual width from its closed end, so it
+// never beats a closed interval only by being open).
+struct ZoneBound {
+  double lo, hi, mid, invHalf;
+};
+
+std::vector<ZoneBound> zoneBounds(const Layout& l) {
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<ZoneBound> bounds;
+  for (const std::vector<BodyInterval>& row : l.interval)
+    for (std::size_t d = 0; d < row.size(); ++d) {
+      const BodyInterval& v = row[d];
+      const double width = l.width[static_cast<Eigen::Index>(d)];
+      const double lo = v.lo ? *v.lo : *v.hi - width, hi = v.hi ? *v.hi : *v.lo + width;
+      bounds.push_back({v.lo ? *v.lo : -inf, v.hi ? *v.hi : inf, 0.5 * (lo + hi), 2 / (hi - lo)});
+    }
+  return bounds;
+}
+
 DrawStats evaluateDraws(const Layout& l, const VectorXd& mean, const MatrixXd& factor,
                         const std::vector<bool>& inStock, int count, bool zoneStats) {
   const std::size_t sizes = l.interval.size();
-  const Eigen::Index dims = mean.size();
-  const MatrixXd& z = draws();
-  const double weightSum = l.weight.sum();
+  const auto dims = static_cast<std::size_t>(mean.size());
+  const std::vector<ZoneBound> bounds = zoneBounds(l);
+  const VectorXd weight = l.weight / l.weight.sum();
+  const VectorXd invWidth = l.width.cwiseInverse();
+  const MatrixXd x =
+      (draws().topLeftCorner(count, mean.size()) * factor.transpose()).rowwise() + mean.transpose();
   DrawStats out;
   out.probability.assign(sizes, 0);
-  if (zoneStats) {
-    out.cost.assign(sizes, std::vector<double>(static_cast<std::size_t>(dims), 0));
-    out.inside = out.cost;
-  }
-  VectorXd x(dims);
-  std::vector<double> zone(static_cast<std::size_t>(dims));
-  for (int i = 0; i < count; ++i) {
-    x = mean + factor * z.row(i).head(dims).transpose();
+  std::vector<double> cost(zoneStats ? sizes * dims : 0), inside(cost.size());
+  for (Eigen::Index i = 0; i < count; ++i) {
     int best = -1;
     double bestCost = 0;
     for (std::size_t s = 0; s < sizes; ++s) {
+      if (!inStock[s] && !zoneStats) continue;
       double total = 0;
-      for (Eigen::Index d = 0; d < dims; ++d) {
-        const BodyInterval& v = l.interval[s][static_cast<std::size_t>(d)];
-        zone[static_cast<std::size_t>(d)] = zoneCost(v, x[d], l.width[d]);
-        total += l.weight[d] * zone[static_cast<std::size_t>(d)];
-        if (zoneStats) {
-          out.cost[s][static_cast<std::size_t>(d)] += zone[static_cast<std::size_t>(d)];
-          const bool in = (!v.lo || x[d] >= *v.lo) && (!v.hi || x[d] <= *v.hi);
-          out.inside[s][static_cast<std::size_t>(d)] += in ? 1 : 0;
+      for (std::size_t d = 0; d < dims; ++d) {
+        const ZoneBound& b = bounds[s * dims + d];
+        const double v = x(i, static_cast<Eigen::Index>(d));
+        const auto e = static_cast<Eigen::Index>(d);
+        double c;
+        if (v > b.hi) {
+          c = (v - b.hi) * invWidth[e];
+          c *= kTightPenalty * c;
+        } else if (v < b.lo) {
+          c = (b.lo - v) * invWidth[e];
+          c *= kLoosePenalty * c;
+        } else {
+          c = (v - b.mid) * b.invHalf;
+          c *= kCentrePull * c;
+          if (zoneStats) inside[s * dims + d] += 1;
         }
+        if (zoneStats) cost[s * dims + d] += c;
+        total += weight[e] * c;
       }
-      total /= weightSum;
       if (inStock[s] && (best < 0 || total < bestCost)) {
         best = static_cast<int>(s);
         bestCost = total;
@@ -201,10 +220,15 @@ DrawStats evaluateDraws(const Layout& l, const VectorXd& mean, const MatrixXd& f
     out.probability[static_cast<std::size_t>(best)] += 1;
   }
   for (double& p : out.probability) p /= count;
-  for (auto& row : out.cost)
-    for (double& c : row) c /= count;
-  for (auto& row : out.inside)
-    for (double& c : row) c /= count;
+  if (zoneStats)
+    for (std::size_t s = 0; s < sizes; ++s) {
+      out.cost.emplace_back(dims);
+      out.inside.emplace_back(dims);
+      for (std::size_t d = 0; d < dims; ++d) {
+        out.cost[s][d] = cost[s * dims + d] / count;
+        out.inside[s][d] = inside[s * dims + d] / count;
+      }
+    }
   return out;
 }
 
@@ -219,6 +243,68 @@ FitLevel levelOf(const BodyInterval& v, double x, double width) {
     if (u < kEdgeShare) return FitLevel::kSlightlyLoose;
   }
   return FitLevel::kGood;
+}
+
+// Ask next: the askable, unentered measurements ranked by the expected top-size probability once
+// their answer (predicted with its entry noise) is known, by Gauss–Hermite over the answer. Only
+// the kLookAheadCandidates that explain most of the chart's variance (weighted by zone) get the
+// look-ahead, and only over the sizes the draws reach now and their neighbours: one more answer
+// does not make a size two steps away the best.
+std::vector<AskNext> rankAskNext(const SizingModel& model, const SizeRequest& request,
+                                 const Layout& l, const Posterior& post, const DrawStats& stats,
+                                 const std::vector<bool>& inStock) {
+  const std::size_t sizes = stats.probability.size(), dims = l.index.size();
+  std::vector<bool> reachable(sizes, false);
+  for (std::size_t s = 0; s < sizes; ++s)
+    for (std::size_t t = s == 0 ? 0 : s - 1; t <= s + 1 && t < sizes; ++t)
+      reachable[t] = reachable[t] || (stats.probability[s] > 0 && inStock[t]);
+  const VectorXd mean = post.mean(l.index);
+  const MatrixXd cov = post.cov(l.index, l.index);
+  struct Candidate {
+    std::size_t index;
+    double variance;  // of the answer
+    VectorXd cross;   // its covariance with the chart's dimensions
+    double score;     // weighted share of the chart's variance it explains
+  };
+  std::vector<Candidate> candidates;
+  for (std::size_t j = 0; j < model.measurements().size(); ++j) {
+    const SizingMeasurement& m = model.measurements()[j];
+    if (!m.askable || request.entered.count(m.name)) continue;
+    const auto jj = static_cast<Eigen::Index>(j);
+    const double sd = request.entrySdOverride >= 0 ? request.entrySdOverride : m.entrySd;
+    Candidate c{j, post.cov(jj, jj) + sd * sd, VectorXd(static_cast<Eigen::Index>(dims)), 0};
+    if (!(c.variance > 0)) continue;
+    double most = 0;
+    for (std::size_t d = 0; d < dims; ++d) {
+      const auto e = static_cast<Eigen::Index>(d);
+      c.cross[e] = post.cov(l.index[d], jj);
+      if (!(cov(e, e) > 0)) continue;
+      const double explained = c.cross[e] * c.cross[e] / (c.variance * cov(e, e));
+      most = std::max(most, explained);
+      c.score += l.weight[e] * explained;
+    }
+    if (most >= kMinExplained) candidates.push_back(std::move(c));
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+  if (candidates.size() > kLookAheadCandidates) candidates.resize(kLookAheadCandidates);
+  std::vector<AskNext> ranked;
+  for (const Candidate& c : candidates) {
+    const MatrixXd factor = choleskyFactor(cov - c.cross * c.cross.transpose() / c.variance);
+    double expected = 0;
+    for (std::size_t n = 0; n < std::size(kNodes); ++n) {
+      const VectorXd shifted = mean + c.cross * (kNodes[n] / std::sqrt(c.variance));
+      const DrawStats look = evaluateDraws(l, shifted, factor, reachable, kLookAheadDraws, false);
+      expected +=
+          kNodeWeights[n] * *std::max_element(look.probability.begin(), look.probability.end());
+    }
+    ranked.push_back({model.measurements()[c.index].name, expected});
+  }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const AskNext& a, const AskNext& b) {
+    return a.expectedTopProbability > b.expectedTopProbability;
+  });
+  if (ranked.size() > 3) ranked.resize(3);
+  return ranked;
 }
 
 Status checkRequest(const SizingModel& model, const SizeChart& chart, const SizeRequest& request,
@@ -369,39 +455,7 @@ Result<Recommendation> recommendSize(const SizingModel& model, const SizeChart& 
   else if (first.lo && *first.lo - x > kClearlyOutside * width)
     r.noFit = {true, "below_smallest", chart.dimensions[p].measurement, *first.lo - x};
 
-  if (request.askNext) {
-    // Look ahead: for each askable unentered measurement, the expected top probability once its
-    // answer (predicted with its noise) is known, by Gauss–Hermite over the answer.
-    for (std::size_t j = 0; j < model.measurements().size(); ++j) {
-      const SizingMeasurement& m = model.measurements()[j];
-      if (!m.askable || request.entered.count(m.name)) continue;
-      const auto jj = static_cast<Eigen::Index>(j);
-      const double sd = request.entrySdOverride >= 0 ? request.entrySdOverride : m.entrySd;
-      const double v = post.cov(jj, jj) + sd * sd;
-      if (!(v > 0)) continue;
-      VectorXd cross(static_cast<Eigen::Index>(dims));
-      double explained = 0;
-      for (std::size_t d = 0; d < dims; ++d) {
-        const auto e = static_cast<Eigen::Index>(d);
-        cross[e] = post.cov(l.index[d], jj);
-        if (cov(e, e) > 0) explained = std::max(explained, cross[e] * cross[e] / (v * cov(e, e)));
-      }
-      if (explained < kMinExplained) continue;
-      const MatrixXd factor = choleskyFactor(cov - cross * cross.transpose() / v);
-      double expected = 0;
-      for (std::size_t n = 0; n < std::size(kNodes); ++n) {
-        const VectorXd shifted = mean + cross * (kNodes[n] / std::sqrt(v));
-        const DrawStats look = evaluateDraws(l, shifted, factor, inStock, kLookAheadDraws, false);
-        expected +=
-            kNodeWeights[n] * *std::max_element(look.probability.begin(), look.probability.end());
-      }
-      r.askNext.push_back({m.name, expected});
-    }
-    std::stable_sort(r.askNext.begin(), r.askNext.end(), [](const AskNext& a, const AskNext& b) {
-      return a.expectedTopProbability > b.expectedTopProbability;
-    });
-    if (r.askNext.size() > 3) r.askNext.resize(3);
-  }
+  if (request.askNext) r.askNext = rankAskNext(model, request, l, post, stats, inStock);
   for (const SizingMeasurement& m : model.measurements()) r.names.push_back(m.name);
   r.posteriorMean = post.mean;
   r.posteriorSd = post.cov.diagonal().cwiseMax(0.0).cwiseSqrt();
