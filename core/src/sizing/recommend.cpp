@@ -229,6 +229,12 @@ Status checkRequest(const SizingModel& model, const SizeChart& chart, const Size
   if (chart.sex != "unisex" && chart.sex != model.sex())
     return Status(ErrorCode::kInvalidArgument,
                   "the chart is for " + chart.sex + " bodies, the sizing model is " + model.sex());
+  // A chart is checked against the catalogue of the model that parsed it; another model's may lack
+  // its dimensions (the JS API lets a chart meet any sizing model).
+  for (const ChartDimension& d : chart.dimensions)
+    if (model.index(d.measurement) < 0)
+      return Status(ErrorCode::kInvalidArgument, "the chart's dimension '" + d.measurement +
+                                                     "' is not a measurement of the sizing model");
   for (const auto& [name, value] : request.entered) {
     const int i = model.index(name);
     if (i < 0) return Status(ErrorCode::kInvalidArgument, "unknown measurement '" + name + "'");
