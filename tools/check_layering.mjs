@@ -25,7 +25,7 @@ const rules = [
     why: "the core does no I/O and includes neither emscripten nor tools headers",
   },
   {
-    where: ["wasm/bindings.cpp"],
+    where: ["wasm/bindings.cpp", "wasm/sizing_bindings.cpp"],
     forbid: /#include\s*"(?!bodyfit\/)[^"]*"/,
     why: "the bindings include only public core headers (bodyfit/...)",
   },

@@ -35,7 +35,8 @@ export type BodyfitErrorCode =
   | "OptimizationFailed"
   | "Topology"
   | "Io"
-  | "Cancelled";
+  | "Cancelled"
+  | "SizeChart";
 
 /** Every code including 'Ok', in the C++ enum's order. */
 export declare const ERROR_CODES: readonly ("Ok" | BodyfitErrorCode)[];
@@ -50,6 +51,9 @@ export declare const ERROR_CODES: readonly ("Ok" | BodyfitErrorCode)[];
  *   ModelFormat            truncated, corrupt or foreign model / mesh bytes
  *   ModelVersion           bytes of a format version this build does not read
  *   Io                     a model URL or path that could not be read (missing file, HTTP 404)
+ *   SizeChart              a size chart that is malformed or inconsistent; the message names the
+ *                          exact field, e.g. `sizes[2].body.chest_circumference: interval
+ *                          [92, 88] is reversed`
  */
 export declare class BodyfitError extends Error {
   readonly name: "BodyfitError";
@@ -274,6 +278,13 @@ export interface BodyfitModel extends ModelInfo {
    *                          the message names the measurement and the range)
    */
   estimate(measurements: Measurements, options?: EstimateOptions): EstimateResult;
+  /**
+   * The model's sizing model (its measurement block, definitions, plausible ranges, default entry
+   * noise), for size recommendations without the mesh. A separate object with its own memory:
+   * dispose it too (it outlives the model). Throws BodyfitError 'InvalidArgument' on a disposed
+   * model or one whose provenance names no sex.
+   */
+  sizing(): Sizing;
   /** Releases the model's wasm memory; later calls throw BodyfitError 'InvalidArgument'. */
   dispose(): void;
   readonly disposed: boolean;
@@ -302,6 +313,16 @@ export interface Bodyfit {
   /** loadModel for bytes already in hand, synchronously; throws as loadModel rejects. */
   loadModelBytes(bytes: Uint8Array | ArrayBuffer): BodyfitModel;
   /**
+   * Loads a sizing model (`bodyfit-sizing/1`, a few KB: what a size recommendation needs, no
+   * mesh). A string whose first non-blank character is `{` is the JSON text itself; any other
+   * string or a URL is fetched (read from disk under node); bytes are the file's UTF-8; a plain
+   * object is the parsed file. Rejects with BodyfitError 'ModelFormat' (the message names the
+   * field), 'Io', TypeError for another argument type.
+   */
+  loadSizing(source: SizingSource): Promise<Sizing>;
+  /** loadSizing for text, bytes or an object in hand, synchronously. */
+  loadSizingJson(source: string | Uint8Array | ArrayBuffer | object): Sizing;
+  /**
    * Decodes bodyfit's binary mesh (.bfm). Throws BodyfitError 'ModelFormat' / 'ModelVersion' on
    * truncated, corrupt or foreign bytes, TypeError when `bytes` is not a Uint8Array/ArrayBuffer.
    */
@@ -323,6 +344,204 @@ export interface CreateBodyfitOptions {
 export declare function createBodyfit(options?: CreateBodyfitOptions): Promise<Bodyfit>;
 
 // ---------------------------------------------------------------------------------------------
+// Size recommendation: which size of a garment fits, from any subset of measurements
+// ---------------------------------------------------------------------------------------------
+
+/** Where a sizing model comes from: a URL / path, the JSON text, its bytes or the parsed file. */
+export type SizingSource = string | URL | Uint8Array | ArrayBuffer | object;
+
+/** A measurement as a sizing model knows it: what a size widget needs to build its form. */
+export interface SizingMeasurement {
+  readonly name: string;
+  /** "kg" for body_mass, else "mm". */
+  readonly unit: "mm" | "kg";
+  /** Where the tape goes, in words. */
+  readonly description: string;
+  /** Plausible range (inclusive); values outside are MeasurementOutOfRange. */
+  readonly min: number;
+  readonly max: number;
+  /** SD of a shopper's own measurement of it (unit as above), the default entry noise. */
+  readonly entrySd: number;
+  /** A shopper can take it alone with a tape: a candidate of `askNext`. */
+  readonly askable: boolean;
+  /** Mean and SD of the population (unit as above). */
+  readonly populationMean: number;
+  readonly populationSd: number;
+}
+
+/** What a sizing model is: the same fields on a main-thread and a worker sizing model. */
+export interface SizingInfo {
+  /** The sex the model describes; a chart for the other sex is InvalidArgument. */
+  readonly sex: string;
+  /** The catalogue's names, in model order. */
+  readonly measurementNames: readonly string[];
+  /** One entry per measurement, in the same order. */
+  readonly measurements: readonly SizingMeasurement[];
+  /** Where the model came from (the file's provenance object). */
+  readonly provenance: { readonly [key: string]: unknown };
+}
+
+/** A body interval in mm; null for an open end ("and above"). */
+export interface SizeInterval {
+  readonly lo: number | null;
+  readonly hi: number | null;
+}
+
+/**
+ * A chart as the engine read it (`bodyfit-sizechart/1` normalised: mm, defaults filled in); see
+ * docs/size-charts.md for the file format.
+ */
+export interface SizeChartInfo {
+  readonly name: string;
+  readonly garment: string;
+  readonly sex: "female" | "male" | "unisex";
+  /** schema.org sizeSystem, e.g. "EU", "ISO 8559-2" ("" when the chart does not say). */
+  readonly sizeSystem: string;
+  /** Merchant Center size_type: regular, petite, plus, tall, big, maternity. */
+  readonly sizeGroup: string;
+  /** The unit the chart was written in; every number here is mm. */
+  readonly unit: "mm" | "cm" | "in";
+  /** The primary dimension's measurement. */
+  readonly primary: string;
+  readonly dimensions: readonly {
+    readonly measurement: string;
+    readonly role: "primary" | "secondary";
+    readonly weight: number;
+    readonly definitionNote: string;
+  }[];
+  /** Smallest first. */
+  readonly sizes: readonly {
+    readonly label: string;
+    /** The body interval per dimension it constrains (mm). */
+    readonly body: { readonly [measurement: string]: SizeInterval };
+    /** Finished garment measurements (mm), where the chart gives them. */
+    readonly garment: { readonly [measurement: string]: number };
+    /** Share the fabric stretches (widens the upper ends). */
+    readonly stretch: number;
+  }[];
+}
+
+/** A chart parsed in this thread. Holds wasm memory until `dispose()`. */
+export interface SizeChart {
+  readonly info: SizeChartInfo;
+  /** Releases its memory; recommending with it then throws BodyfitError 'InvalidArgument'. */
+  dispose(): void;
+  readonly disposed: boolean;
+}
+
+/** How a shopper likes it: tight takes the same body a size down, loose a size up. */
+export type FitPreference = "tight" | "regular" | "loose";
+
+export interface RecommendOptions {
+  /** Default "regular"; another string is BodyfitError 'InvalidArgument'. */
+  fit?: FitPreference;
+  /**
+   * The labels that may be recommended (default every size); a label not in the chart or an
+   * empty array is BodyfitError 'InvalidArgument'. The other sizes still get zone verdicts.
+   */
+  inStock?: readonly string[];
+  /**
+   * Entry noise for every entered value (mm; kg for body_mass), finite and ≥ 0 (0: exact);
+   * default each measurement's own `entrySd`.
+   */
+  entrySd?: number;
+  /** Rank the unentered askable measurements by how much they would help (default true). */
+  askNext?: boolean;
+}
+
+/** Five levels, snug to roomy, of how a zone of a size fits the predicted body. */
+export type FitLevel = "tight" | "slightly_tight" | "good" | "slightly_loose" | "loose";
+
+/** How one chart dimension of one size fits. */
+export interface ZoneFit {
+  readonly measurement: string;
+  /** The shopper entered it (else it is predicted from what was entered). */
+  readonly entered: boolean;
+  /** Posterior mean and SD of the body measurement (mm). */
+  readonly predicted: number;
+  readonly sd: number;
+  /** The size's interval after the fit preference and stretch (mm). */
+  readonly interval: SizeInterval;
+  /** P(the body measurement lies inside the interval). */
+  readonly insideProbability: number;
+  readonly level: FitLevel;
+  /** Garment − predicted body (mm), when the chart gives the garment measurement; else null. */
+  readonly ease: number | null;
+}
+
+export interface SizeFit {
+  readonly label: string;
+  /** P(this is the best-fitting in-stock size); over all sizes they sum to 1. */
+  readonly probability: number;
+  readonly inStock: boolean;
+  /** One per chart dimension, in the chart's order. */
+  readonly zones: readonly ZoneFit[];
+}
+
+/**
+ * One size recommendation: the JSON the native `bodyfit size` prints, parsed (numbers rounded to
+ * 0.01 mm, probabilities to 1e-4). Deterministic: the same input gives the same result, natively
+ * and in wasm.
+ */
+export interface SizeRecommendation {
+  /** The in-stock size with the highest probability. */
+  readonly best: string;
+  /** The second highest with a probability > 0, or null. */
+  readonly runnerUp: string | null;
+  /** The runner-up has at least half the best's probability: "between best and runnerUp". */
+  readonly between: boolean;
+  /** The zone that most favours the runner-up, or null without a runner-up. */
+  readonly decidingZone: string | null;
+  /** The predicted primary measurement lies clearly beyond the chart; null when a size fits. */
+  readonly noSizeFits: {
+    readonly end: "above_largest" | "below_smallest";
+    readonly zone: string;
+    readonly byMm: number;
+  } | null;
+  /** Every size, in chart order. */
+  readonly sizes: readonly SizeFit[];
+  /**
+   * The unentered measurements that would most raise the top size's probability, best first (at
+   * most 3; empty with `askNext: false`).
+   */
+  readonly askNext: readonly {
+    readonly measurement: string;
+    readonly expectedTopProbability: number;
+  }[];
+  /** The posterior of every catalogue measurement (mm; kg for body_mass). */
+  readonly posterior: { readonly [measurement: string]: Prediction };
+}
+
+/** A sizing model loaded in this thread. Holds wasm memory until `dispose()`. */
+export interface Sizing extends SizingInfo {
+  /**
+   * Parses and checks a `bodyfit-sizechart/1` chart against this model's catalogue. Throws
+   * BodyfitError 'SizeChart' naming the exact field (reversed or overlapping intervals, an
+   * unknown measurement, no primary, duplicate labels, a wrong unit…), TypeError when `chart` is
+   * neither a string nor a plain object.
+   */
+  parseChart(chart: string | object): SizeChart;
+  /**
+   * Which size fits, from any subset of the measurements (mm; body_mass kg; may be empty).
+   * Throws TypeError (a chart that is not a SizeChart, measurements not an object of numbers,
+   * options of the wrong types), BodyfitError InvalidArgument (unknown measurement, fit or
+   * in-stock label, a chart for the other sex, a disposed sizing model or chart),
+   * MeasurementOutOfRange (a value outside its plausible range or not finite; the message names
+   * the measurement and the range).
+   */
+  recommend(
+    chart: SizeChart,
+    measurements: Measurements,
+    options?: RecommendOptions,
+  ): SizeRecommendation;
+  /** The `bodyfit-sizing/1` text of this model (loadSizing reads it back to an equal model). */
+  toJson(): string;
+  /** Releases its memory; later calls throw BodyfitError 'InvalidArgument'. */
+  dispose(): void;
+  readonly disposed: boolean;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Worker: the same API off the main thread
 // ---------------------------------------------------------------------------------------------
 
@@ -336,7 +555,38 @@ export interface WorkerModel extends ModelInfo {
    * WorkerCrashedError when the module crashed on it.
    */
   estimate(measurements: Measurements, options?: EstimateOptions): Promise<EstimateResult>;
+  /** The model's sizing model, in the worker (as BodyfitModel.sizing). */
+  sizing(): Promise<WorkerSizing>;
   /** Frees the model in the worker; pending estimates reject with SupersededError. */
+  dispose(): void;
+  readonly disposed: boolean;
+}
+
+/** A chart parsed in a worker (its info is a copy in this thread). */
+export interface WorkerSizeChart {
+  readonly info: SizeChartInfo;
+  /** Frees it in the worker; a recommendation waiting for it rejects with SupersededError. */
+  dispose(): void;
+  readonly disposed: boolean;
+}
+
+/** A sizing model loaded in a worker: the same fields as Sizing; calls are asynchronous. */
+export interface WorkerSizing extends SizingInfo {
+  /** Rejects as Sizing.parseChart throws. */
+  parseChart(chart: string | object): Promise<WorkerSizeChart>;
+  /**
+   * Latest wins, per sizing model (as WorkerModel.estimate): a recommendation not started yet is
+   * superseded by a newer one and rejects with SupersededError. Rejects as Sizing.recommend
+   * throws; the chart must be one of this worker.
+   */
+  recommend(
+    chart: WorkerSizeChart,
+    measurements: Measurements,
+    options?: RecommendOptions,
+  ): Promise<SizeRecommendation>;
+  /** The `bodyfit-sizing/1` text (kept in this thread: no round trip). */
+  toJson(): string;
+  /** Frees it in the worker; a pending recommendation rejects with SupersededError. */
   dispose(): void;
   readonly disposed: boolean;
 }
@@ -351,6 +601,12 @@ export interface BodyfitWorker {
    * The client keeps the bytes so a restarted worker can reload the model.
    */
   loadModel(source: ModelSource): Promise<WorkerModel>;
+  /**
+   * Loads a sizing model in the worker (sources as Bodyfit.loadSizing; a URL or path is read by
+   * the worker). The client keeps its text so a restarted worker can load it again, and its
+   * charts.
+   */
+  loadSizing(source: SizingSource): Promise<WorkerSizing>;
   /** How many times the worker was restarted after a crash. */
   readonly restarts: number;
   /** Called after each restart (the models are loaded again by then). */
@@ -424,6 +680,33 @@ export type WorkerRequest =
       options: EstimateOptions;
     }
   | { type: "disposeModel"; id: number; modelId: number }
+  /** Loads a sizing model under a client-chosen id from its text, or an absolute URL / path. */
+  | { type: "loadSizing"; id: number; sizingId: number; text: string }
+  | { type: "loadSizing"; id: number; sizingId: number; url: string }
+  /** The sizing model of a loaded mesh model. */
+  | { type: "modelSizing"; id: number; sizingId: number; modelId: number }
+  /**
+   * Parses a chart against a sizing model; `sizingJson` (a restart's) parses it with that text
+   * when the sizing model is no longer loaded.
+   */
+  | {
+      type: "parseChart";
+      id: number;
+      sizingId: number;
+      chartId: number;
+      text: string;
+      sizingJson?: string;
+    }
+  | {
+      type: "recommend";
+      id: number;
+      sizingId: number;
+      chartId: number;
+      measurements: Measurements;
+      options: RecommendOptions;
+    }
+  | { type: "disposeSizing"; id: number; sizingId: number }
+  | { type: "disposeChart"; id: number; chartId: number }
   /** Test hook: makes the wasm module trap (a WebAssembly.RuntimeError). */
   | { type: "crashForTesting"; id: number };
 
@@ -431,7 +714,10 @@ export type WorkerResponse =
   | { type: "ready"; id: number; version: string }
   /** `bytes`: the file, when the request gave a URL. */
   | { type: "model"; id: number; modelId: number; info: ModelInfo; bytes?: ArrayBuffer }
-  | { type: "result"; id: number; result: EstimateResult }
+  | { type: "result"; id: number; result: EstimateResult | SizeRecommendation }
+  /** `json`: the sizing model's bodyfit-sizing/1 text, which the client keeps for restarts. */
+  | { type: "sizing"; id: number; sizingId: number; info: SizingInfo; json: string }
+  | { type: "chart"; id: number; chartId: number; info: SizeChartInfo }
   | { type: "disposed"; id: number }
   | { type: "error"; id: number; error: WorkerErrorData }
   /** The module hit a WebAssembly.RuntimeError; the worker must be replaced. */

@@ -15,6 +15,7 @@ export const ERROR_CODES = Object.freeze([
   "Topology",
   "Io",
   "Cancelled",
+  "SizeChart",
 ]);
 
 export class BodyfitError extends Error {

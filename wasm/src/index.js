@@ -12,6 +12,7 @@ import {
   WorkerCrashedError,
   unwrap,
 } from "./errors.js";
+import { loadSizing, loadSizingJson, sizingOfModel } from "./sizing.js";
 
 export { BodyfitError, ERROR_CODES, SupersededError, WorkerCrashedError };
 export { createBodyfitWorker } from "./worker_client.js";
@@ -90,6 +91,11 @@ class Model {
     };
   }
 
+  /** The model's sizing model (size recommendation; sizing.js): a Sizing to dispose. */
+  sizing() {
+    return sizingOfModel(this.#handle);
+  }
+
   dispose() {
     if (this.#handle === null) return;
     unreleased?.unregister(this);
@@ -119,6 +125,15 @@ class Bodyfit {
       handle.delete();
       throw e;
     }
+  }
+
+  /** A sizing model (`bodyfit-sizing/1`) from a URL, a path, its text, bytes or object. */
+  loadSizing(source) {
+    return loadSizing(this.#raw, source);
+  }
+
+  loadSizingJson(source) {
+    return loadSizingJson(this.#raw, source);
   }
 
   /** Decodes a .bfm mesh (bodyfit's binary mesh) into arrays three.js can draw. */

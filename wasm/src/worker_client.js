@@ -8,10 +8,32 @@
 //      starts, every live model is loaded again from the bytes kept here, and queued estimates go
 //      on.
 //   3. Argument shapes are checked here, before posting (TypeError as on the main thread).
-import { asBytes, checkMeasurements, checkOptions, resolveLocation } from "./args.js";
+// Sizing models and charts (size recommendation) follow the same rules: recommendations are
+// latest wins per sizing model, in the same one-at-a-time queue as estimates, and a restart loads
+// every live sizing model (from its bodyfit-sizing/1 text, kept here) and chart again.
+import {
+  asBytes,
+  chartText,
+  checkMeasurements,
+  checkOptions,
+  checkRecommendOptions,
+  describe,
+  isJsonSource,
+  isJsonText,
+  jsonText,
+  resolveLocation,
+} from "./args.js";
 import { BodyfitError, SupersededError, WorkerCrashedError, errorFromData } from "./errors.js";
 
 const isNode = typeof process !== "undefined" && !!process.versions?.node;
+
+function deepFreeze(value) {
+  if (value && typeof value === "object") {
+    for (const v of Object.values(value)) deepFreeze(v);
+    Object.freeze(value);
+  }
+  return value;
+}
 
 /** A node:worker_threads Worker behind the DOM Worker interface the client uses. */
 async function nodeWorker(url) {
@@ -53,7 +75,13 @@ class WorkerClient {
   #nextModelId = 1;
   #requests = new Map(); // id -> {resolve, reject}
   #models = new Map(); // modelId -> {bytes, model}
-  #pending = new Map(); // modelId -> queued estimate {message, resolve, reject}
+  #nextSizingId = 1;
+  #sizings = new Map(); // sizingId -> {json, sizing}
+  #nextChartId = 1;
+  #charts = new Map(); // chartId -> {text, sizingId, sizingJson}
+  #chartIds = new WeakMap(); // a WorkerSizeChart -> its chartId
+  // "model:<id>" / "sizing:<id>" -> the queued estimate / recommendation {message, resolve, reject}
+  #pending = new Map();
   #inFlight = null; // the estimate request id in the worker
   #ready = null; // resolves when the worker is up with every live model loaded
   #state = "starting"; // starting | ready | restarting | broken | disposed
@@ -88,6 +116,14 @@ class WorkerClient {
       await this.#sendModel(modelId, entry.bytes);
       // Disposed while the restart ran: free it in the new worker too.
       if (!this.#models.has(modelId)) await this.#send({ type: "disposeModel", modelId });
+    }
+    for (const [sizingId, entry] of [...this.#sizings]) {
+      await this.#send({ type: "loadSizing", sizingId, text: entry.json });
+      if (!this.#sizings.has(sizingId)) await this.#send({ type: "disposeSizing", sizingId });
+    }
+    for (const [chartId, { text, sizingId, sizingJson }] of [...this.#charts]) {
+      await this.#send({ type: "parseChart", chartId, sizingId, text, sizingJson });
+      if (!this.#charts.has(chartId)) await this.#send({ type: "disposeChart", chartId });
     }
     this.#state = "ready";
     this.#pump();
@@ -153,8 +189,8 @@ class WorkerClient {
     if (this.#state !== "ready" || this.#inFlight !== null) return;
     const next = this.#pending.entries().next();
     if (next.done) return;
-    const [modelId, queued] = next.value;
-    this.#pending.delete(modelId);
+    const [slot, queued] = next.value;
+    this.#pending.delete(slot);
     const id = this.#nextId;
     this.#inFlight = id;
     const settle = () => {
@@ -215,17 +251,22 @@ class WorkerClient {
           ...(checked.timeBudgetMs > 0 ? { timeBudgetMs: checked.timeBudgetMs } : {}),
         },
       };
-      this.#pending.get(modelId)?.reject(new SupersededError());
-      this.#pending.delete(modelId); // a newer request goes to the back of the queue
-      this.#pending.set(modelId, { message, resolve, reject });
-      this.#pump();
+      this.#queue(`model:${modelId}`, { message, resolve, reject });
     });
+  }
+
+  /** Latest wins: `queued` replaces the request waiting in its slot and goes to the back. */
+  #queue(slot, queued) {
+    this.#pending.get(slot)?.reject(new SupersededError());
+    this.#pending.delete(slot);
+    this.#pending.set(slot, queued);
+    this.#pump();
   }
 
   #disposeModel(modelId) {
     if (!this.#models.delete(modelId)) return;
-    this.#pending.get(modelId)?.reject(new SupersededError("the model was disposed"));
-    this.#pending.delete(modelId);
+    this.#pending.get(`model:${modelId}`)?.reject(new SupersededError("the model was disposed"));
+    this.#pending.delete(`model:${modelId}`);
     if (this.#state === "ready") this.#send({ type: "disposeModel", modelId }).catch(() => {}); // a dead worker frees it all
   }
 
@@ -242,9 +283,152 @@ class WorkerClient {
       estimate(measurements, options) {
         return client.#estimate(modelId, measurements, options);
       },
+      sizing() {
+        return client.#modelSizing(modelId);
+      },
       dispose() {
         disposed = true;
         client.#disposeModel(modelId);
+      },
+    };
+  }
+
+  async #whenReady() {
+    do {
+      await this.#ready; // again if a crash began a restart meanwhile
+      this.#usable();
+    } while (this.#state !== "ready");
+  }
+
+  async loadSizing(source) {
+    this.#usable();
+    // JSON text, bytes or an object are sent as text; a URL or path is read in the worker.
+    const isLocation = source instanceof URL || (typeof source === "string" && !isJsonText(source));
+    if (!isLocation && typeof source !== "string" && !isJsonSource(source))
+      throw new TypeError(
+        `sizing must be a URL, a path, JSON text, its bytes or a plain object, got ${describe(source)}`,
+      );
+    const message = isLocation
+      ? { type: "loadSizing", url: resolveLocation(source, "sizing") }
+      : { type: "loadSizing", text: jsonText(source, "sizing") };
+    await this.#whenReady();
+    const sizingId = this.#nextSizingId++;
+    return this.#addSizing(sizingId, await this.#send({ ...message, sizingId }));
+  }
+
+  async #modelSizing(modelId) {
+    this.#usable();
+    if (!this.#models.has(modelId))
+      throw new BodyfitError("InvalidArgument", "this model has been disposed");
+    await this.#whenReady();
+    const sizingId = this.#nextSizingId++;
+    return this.#addSizing(sizingId, await this.#send({ type: "modelSizing", modelId, sizingId }));
+  }
+
+  #addSizing(sizingId, response) {
+    const sizing = this.#makeSizing(sizingId, response.info, response.json);
+    this.#sizings.set(sizingId, { json: response.json, sizing });
+    return sizing;
+  }
+
+  async #parseChart(sizingId, chart) {
+    const text = chartText(chart);
+    this.#usable();
+    if (!this.#sizings.has(sizingId))
+      throw new BodyfitError("InvalidArgument", "this sizing model has been disposed");
+    await this.#whenReady();
+    const chartId = this.#nextChartId++;
+    const response = await this.#send({ type: "parseChart", sizingId, chartId, text });
+    const sizingJson = this.#sizings.get(sizingId)?.json;
+    const api = this.#makeChart(chartId, response.info);
+    this.#charts.set(chartId, { text, sizingId, sizingJson });
+    this.#chartIds.set(api, chartId);
+    return api;
+  }
+
+  #recommend(sizingId, chart, measurements, options) {
+    return new Promise((resolve, reject) => {
+      const chartId = this.#chartIds.get(chart);
+      if (chartId === undefined)
+        throw new TypeError("chart must be a chart of this worker (from sizing.parseChart)");
+      checkMeasurements(measurements); // throws into the promise: TypeError before posting
+      const checked = checkRecommendOptions(options);
+      this.#usable();
+      if (!this.#sizings.has(sizingId))
+        throw new BodyfitError("InvalidArgument", "this sizing model has been disposed");
+      if (!this.#charts.has(chartId))
+        throw new BodyfitError("InvalidArgument", "this chart has been disposed");
+      const { fit, inStock, entrySd, askNext } = checked;
+      const message = {
+        type: "recommend",
+        sizingId,
+        chartId,
+        measurements: { ...measurements },
+        options: { fit, askNext, ...(inStock.length ? { inStock } : {}) },
+      };
+      if (entrySd >= 0) message.options.entrySd = entrySd;
+      this.#queue(`sizing:${sizingId}`, { message, resolve, reject, chartId });
+    });
+  }
+
+  #disposeSizing(sizingId) {
+    if (!this.#sizings.delete(sizingId)) return;
+    const slot = `sizing:${sizingId}`;
+    this.#pending.get(slot)?.reject(new SupersededError("the sizing model was disposed"));
+    this.#pending.delete(slot);
+    if (this.#state === "ready") this.#send({ type: "disposeSizing", sizingId }).catch(() => {});
+  }
+
+  #disposeChart(chartId) {
+    if (!this.#charts.delete(chartId)) return;
+    for (const [slot, queued] of [...this.#pending])
+      if (queued.chartId === chartId) {
+        queued.reject(new SupersededError("the chart was disposed"));
+        this.#pending.delete(slot);
+      }
+    if (this.#state === "ready") this.#send({ type: "disposeChart", chartId }).catch(() => {});
+  }
+
+  #makeSizing(sizingId, info, json) {
+    const client = this;
+    let disposed = false;
+    return {
+      sex: info.sex,
+      measurementNames: Object.freeze(info.measurementNames),
+      measurements: Object.freeze(info.measurements.map((m) => Object.freeze(m))),
+      provenance: deepFreeze(info.provenance),
+      get disposed() {
+        return disposed;
+      },
+      toJson() {
+        if (disposed)
+          throw new BodyfitError("InvalidArgument", "this sizing model has been disposed");
+        return json;
+      },
+      parseChart(chart) {
+        return client.#parseChart(sizingId, chart);
+      },
+      recommend(chart, measurements, options) {
+        return client.#recommend(sizingId, chart, measurements, options);
+      },
+      dispose() {
+        disposed = true;
+        client.#disposeSizing(sizingId);
+      },
+    };
+  }
+
+  #makeChart(chartId, info) {
+    const client = this;
+    let disposed = false;
+    return {
+      info: deepFreeze(info),
+      get disposed() {
+        return disposed;
+      },
+      dispose() {
+        disposed = true;
+        client.#disposeChart(chartId);
       },
     };
   }
@@ -269,6 +453,8 @@ class WorkerClient {
     for (const r of failed) r.reject(new SupersededError("the worker was disposed"));
     this.#rejectQueued(() => new SupersededError("the worker was disposed"));
     this.#models.clear();
+    this.#sizings.clear();
+    this.#charts.clear();
   }
 }
 
@@ -315,6 +501,7 @@ function publicApi(client) {
       client.onrestart = callback;
     },
     loadModel: (source) => client.loadModel(source),
+    loadSizing: (source) => client.loadSizing(source),
     dispose: () => client.dispose(),
     /** Not public (not in index.d.ts): the crash-restart tests' way to crash the module. */
     _crashForTesting: () => client.crashForTesting(),

@@ -32,6 +32,17 @@ function modelInfo(model) {
   };
 }
 
+/** What a sizing model is, as it crosses to the client (index.d.ts: SizingInfo). */
+function sizingInfo(sizing) {
+  const { sex, measurementNames, measurements, provenance } = sizing;
+  return {
+    sex,
+    measurementNames: [...measurementNames],
+    measurements: [...measurements],
+    provenance,
+  };
+}
+
 /**
  * Returns onMessage(request) for a worker whose responses go to post(response, transfer).
  * After a WebAssembly.RuntimeError the module is dead: that request and every later one is
@@ -41,6 +52,8 @@ export function createWorkerHandler(post) {
   let bodyfit = null;
   let crashed = null;
   const models = new Map();
+  const sizings = new Map(); // sizingId → Sizing
+  const charts = new Map(); // chartId → SizeChart
   // init's preload URLs → Promise<{model, bytes}>: loaded as soon as the module is, then handed
   // to the first loadModel of that URL.
   const preloaded = new Map();
@@ -102,6 +115,61 @@ export function createWorkerHandler(post) {
           const result = model.estimate(request.measurements, request.options);
           return post({ type: "result", id, result }, transfers(result));
         }
+        case "loadSizing":
+        case "modelSizing": {
+          sizings.get(request.sizingId)?.dispose();
+          sizings.delete(request.sizingId);
+          let sizing;
+          if (type === "modelSizing") {
+            const model = models.get(request.modelId);
+            if (!model) throw new Error(`no model ${request.modelId} in this worker`);
+            sizing = model.sizing();
+          } else {
+            sizing = await bodyfit.loadSizing(request.url ?? request.text);
+          }
+          sizings.set(request.sizingId, sizing);
+          // Its text goes back: the client reloads the sizing model from it after a crash.
+          const info = sizingInfo(sizing);
+          return post({
+            type: "sizing",
+            id,
+            sizingId: request.sizingId,
+            info,
+            json: sizing.toJson(),
+          });
+        }
+        case "parseChart": {
+          charts.get(request.chartId)?.dispose();
+          charts.delete(request.chartId);
+          let sizing = sizings.get(request.sizingId);
+          // A restart reparses a chart whose sizing model was disposed meanwhile from its text.
+          const transient = !sizing && request.sizingJson !== undefined;
+          if (transient) sizing = bodyfit.loadSizingJson(request.sizingJson);
+          if (!sizing) throw new Error(`no sizing model ${request.sizingId} in this worker`);
+          try {
+            const chart = sizing.parseChart(request.text);
+            charts.set(request.chartId, chart);
+            return post({ type: "chart", id, chartId: request.chartId, info: chart.info });
+          } finally {
+            if (transient) sizing.dispose();
+          }
+        }
+        case "recommend": {
+          const sizing = sizings.get(request.sizingId);
+          if (!sizing) throw new Error(`no sizing model ${request.sizingId} in this worker`);
+          const chart = charts.get(request.chartId);
+          if (!chart) throw new Error(`no chart ${request.chartId} in this worker`);
+          const result = sizing.recommend(chart, request.measurements, request.options);
+          return post({ type: "result", id, result });
+        }
+        case "disposeSizing":
+          sizings.get(request.sizingId)?.dispose();
+          sizings.delete(request.sizingId);
+          return post({ type: "disposed", id });
+        case "disposeChart":
+          charts.get(request.chartId)?.dispose();
+          charts.delete(request.chartId);
+          return post({ type: "disposed", id });
         case "disposeModel":
           models.get(request.modelId)?.dispose();
           models.delete(request.modelId);
