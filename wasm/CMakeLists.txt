@@ -33,8 +33,8 @@ if(BODYFIT_WASM_SIMD)
   list(APPEND wasm_flags -msimd128)
 endif()
 
-add_executable(bodyfit_wasm bindings.cpp)
-target_link_libraries(bodyfit_wasm PRIVATE bodyfit_core)
+add_executable(bodyfit_wasm bindings.cpp sizing_bindings.cpp)
+target_link_libraries(bodyfit_wasm PRIVATE bodyfit_core bodyfit_sizing)
 set_target_properties(bodyfit_wasm PROPERTIES
   OUTPUT_NAME bodyfit_core
   SUFFIX ".mjs"
@@ -42,6 +42,7 @@ set_target_properties(bodyfit_wasm PROPERTIES
 # Compile and link with the same flags: exception handling must be on in both.
 target_compile_options(bodyfit_wasm PRIVATE ${wasm_flags})
 target_compile_options(bodyfit_core PRIVATE ${wasm_flags})
+target_compile_options(bodyfit_sizing PRIVATE ${wasm_flags})
 # Binaryen's -O3 inlines every function that has one caller, whatever its size, and it does not
 # see LLVM's [[gnu::noinline]]: the out-of-line loops of the model reader (model_file.cpp,
 # measurement_set.cpp) were back inside fromBytes (35 KB) and fromJson (30 KB). V8 tiers a hot

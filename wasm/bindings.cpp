@@ -21,6 +21,10 @@
 #include "bodyfit/model.h"
 #include "bodyfit/status.h"
 
+namespace bodyfit_wasm {
+emscripten::val sizingOfShapeModel(const bodyfit::ShapeModel& model);  // sizing_bindings.cpp
+}
+
 namespace {
 
 using emscripten::val;
@@ -215,6 +219,9 @@ class Model {
     return out;
   }
 
+  // {code, message} or Ok with sizing: a _Sizing of this model (sizing_bindings.cpp).
+  val sizing() const { return bodyfit_wasm::sizingOfShapeModel(estimator_->model()); }
+
  private:
   std::optional<bodyfit::Estimator> estimator_;
   std::optional<bodyfit::Explainer> explainer_;
@@ -254,5 +261,6 @@ EMSCRIPTEN_BINDINGS(bodyfit) {
       .constructor<>()
       .function("_load", &Model::load)
       .function("_info", &Model::info)
-      .function("_estimate", &Model::estimate);
+      .function("_estimate", &Model::estimate)
+      .function("_sizing", &Model::sizing);
 }

@@ -3,13 +3,17 @@
 // recommendation's structure and sanity, typed errors, determinism, dispose, and the worker.
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { mkdtempSync, rmSync, writeFileSync } from "node:fs";
+import { execFile, spawnSync } from "node:child_process";
+import { existsSync, mkdtempSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { pathToFileURL } from "node:url";
+import { promisify } from "node:util";
 
 import { createBodyfit, createBodyfitWorker, BodyfitError, SupersededError } from "bodyfit";
-import { modelPath } from "./helpers.mjs";
+import { cliPath, modelPath } from "./helpers.mjs";
+
+const run = promisify(execFile);
 
 /** Women's tops in cm, bust primary: a shop-style chart with 6 cm steps and open ends. */
 export const topsChart = {
@@ -136,8 +140,16 @@ test("a sizing model from a mesh model: its catalogue, a chart, a sane recommend
       const other = sizing.recommend(chart, { chest_circumference: middle(chart, label) });
       assert.equal(other.best, label);
     }
-    // A bust far beyond the chart: no size fits, above the largest.
-    const huge = sizing.recommend(chart, { chest_circumference: 1500, waist_circumference: 1300 });
+    // A bust far beyond a chart whose largest size is closed above: no size fits, above it (an
+    // open end has no beyond).
+    const open = sizing.recommend(chart, { chest_circumference: 1500, waist_circumference: 1300 });
+    assert.equal(open.best, "XL");
+    assert.equal(open.noSizeFits, null);
+    const closedChart = clone(topsChart);
+    closedChart.sizes[4].body.chest_circumference = [100, 106];
+    const closed = sizing.parseChart(closedChart);
+    const huge = sizing.recommend(closed, { chest_circumference: 1500, waist_circumference: 1300 });
+    closed.dispose();
     assert.equal(huge.best, "XL");
     assert.deepEqual(Object.keys(huge.noSizeFits), ["end", "zone", "byMm"]);
     assert.equal(huge.noSizeFits.end, "above_largest");
@@ -488,6 +500,84 @@ test("through the worker: the same recommendations, typed errors, latest wins, r
   } finally {
     worker.dispose();
     local.dispose();
+    model.dispose();
+  }
+});
+
+// Native against wasm: the CLI's `bodyfit size` prints recommendationToJson, the package returns
+// it parsed; the engine's draws come from its own fixed-seed generator, so the two agree.
+const cliSkip = !existsSync(cliPath)
+  ? `the native CLI ${cliPath} is missing: build it (cmake --build build) to compare with it`
+  : !/\bsize --chart\b/.test(spawnSync(cliPath, ["--help"], { encoding: "utf8" }).stdout ?? "")
+    ? `${cliPath} has no 'size' command: rebuild it from a tree with 'bodyfit size'`
+    : false;
+
+test("wasm recommendations match the native CLI's `bodyfit size`", { skip: cliSkip }, async () => {
+  const { model, sizing } = await setup();
+  const dir = mkdtempSync(join(tmpdir(), "bodyfit-size-native-"));
+  try {
+    const chartPath = join(dir, "chart.json");
+    writeFileSync(chartPath, JSON.stringify(topsChart));
+    const sizingPath = join(dir, "female.sizing.json");
+    writeFileSync(sizingPath, sizing.toJson());
+    const chart = sizing.parseChart(topsChart);
+    const cases = [
+      [{ stature: 1650, body_mass: 62 }, {}],
+      [{ stature: 1650, body_mass: 62, chest_circumference: 910 }, { fit: "tight" }],
+      [{ chest_circumference: 960, hip_circumference: 1040 }, { inStock: ["M", "L"] }],
+      [
+        { stature: 1720, waist_circumference: 800 },
+        { fit: "loose", entrySd: 5 },
+      ],
+    ];
+    for (const [i, [measurements, options]] of cases.entries()) {
+      const input = join(dir, `in${i}.json`);
+      writeFileSync(input, JSON.stringify(measurements));
+      const wasm = sizing.recommend(chart, measurements, options);
+      for (const source of [
+        ["--model", modelPath("female")],
+        ["--sizing", sizingPath],
+      ]) {
+        const args = ["size", "--chart", chartPath, ...source, "--measurements", input];
+        if (options.fit) args.push("--fit", options.fit);
+        if (options.inStock) args.push("--in-stock", options.inStock.join(","));
+        if (options.entrySd !== undefined) args.push("--entry-sd", String(options.entrySd));
+        const { stdout } = await run(cliPath, args);
+        const native = JSON.parse(stdout);
+        const what = `case ${i} ${source[0]}`;
+        assert.equal(native.best, wasm.best, what);
+        assert.equal(native.runnerUp, wasm.runnerUp, what);
+        assert.equal(native.between, wasm.between, what);
+        assert.deepEqual(
+          native.sizes.map((s) => s.label),
+          wasm.sizes.map((s) => s.label),
+        );
+        native.sizes.forEach((s, k) => {
+          const w = wasm.sizes[k];
+          assert.ok(Math.abs(s.probability - w.probability) <= 0.002, `${what} ${s.label}`);
+          s.zones.forEach((z, d) =>
+            assert.ok(
+              Math.abs(z.predicted - w.zones[d].predicted) <= 0.05,
+              `${what} ${z.measurement}`,
+            ),
+          );
+        });
+        for (const [name, p] of Object.entries(native.posterior)) {
+          assert.ok(Math.abs(p.mean - wasm.posterior[name].mean) <= 0.05, `${what} ${name}`);
+          assert.ok(Math.abs(p.sd - wasm.posterior[name].sd) <= 0.05, `${what} ${name} sd`);
+        }
+        // Ask-next: the same expected top probabilities (its order could flip on a near tie).
+        assert.equal(native.askNext.length, wasm.askNext.length, what);
+        for (const a of native.askNext) {
+          const w = wasm.askNext.find((b) => b.measurement === a.measurement);
+          if (w) assert.ok(Math.abs(a.expectedTopProbability - w.expectedTopProbability) <= 0.002);
+        }
+      }
+    }
+    chart.dispose();
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+    sizing.dispose();
     model.dispose();
   }
 });

@@ -336,10 +336,11 @@ class WorkerClient {
     this.#usable();
     if (!this.#sizings.has(sizingId))
       throw new BodyfitError("InvalidArgument", "this sizing model has been disposed");
+    // Its sizing model's text, to parse it again after a crash even once that model is disposed.
+    const sizingJson = this.#sizings.get(sizingId).json;
     await this.#whenReady();
     const chartId = this.#nextChartId++;
     const response = await this.#send({ type: "parseChart", sizingId, chartId, text });
-    const sizingJson = this.#sizings.get(sizingId)?.json;
     const api = this.#makeChart(chartId, response.info);
     this.#charts.set(chartId, { text, sizingId, sizingJson });
     this.#chartIds.set(api, chartId);
