@@ -3,8 +3,8 @@
 //   BODYFIT_MODEL=path   the model (default data/models/female.bfmodel)
 //   BENCH_REPS=n         timed estimates per case and stage (default 25, after 5 warm-up runs)
 //   BENCH_NATIVE=0       skip the native side (it runs build/bin/bodyfit estimate per input)
-//   BODYFIT_SIZING=path  the sizing model of the size recommendation (default: the model's own)
-//   BODYFIT_CHART=path   its size chart (default: an inline women's tops chart)
+//   BODYFIT_SIZING=path  the sizing model of the size recommendation (data/sizing/female.json)
+//   BODYFIT_CHART=path   its size chart (data/size-charts/womens-tops.json)
 // Times are medians, wall clock unless marked cpu. "core" is the sum of the estimate's own stage
 // timings (linear, pca, full, measure) on both sides, so the ratio compares the same work; the
 // native side is one estimate per CLI process (its report's timings), so it includes first-touch
@@ -161,50 +161,19 @@ for (const stages of ["linear", "full"])
     console.log(`median wasm/native ratio, ${stages}: ${median(ratios[stages]).toFixed(2)}`);
 
 // One size recommendation from a loaded sizing model (issue 15 goal: ≤ 1 ms), with and without
-// ask-next (which looks ahead over every askable measurement not entered). The sizing model is
-// loaded from its bodyfit-sizing/1 text (BODYFIT_SIZING, else the mesh model's own, written and
-// read back), the chart is a 5-size women's tops chart with three dimensions (BODYFIT_CHART for
-// another).
-const sizingText = process.env.BODYFIT_SIZING
-  ? readFileSync(process.env.BODYFIT_SIZING, "utf8")
-  : (() => {
-      const own = model.sizing();
-      const text = own.toJson();
-      own.dispose();
-      return text;
-    })();
-const sizing = bodyfit.loadSizingJson(sizingText);
-const chartSource = process.env.BODYFIT_CHART
-  ? readFileSync(process.env.BODYFIT_CHART, "utf8")
-  : {
-      format: "bodyfit-sizechart/1",
-      garment: "top",
-      sex: "female",
-      unit: "cm",
-      dimensions: [
-        { measurement: "chest_circumference", role: "primary" },
-        { measurement: "waist_circumference", role: "secondary" },
-        { measurement: "hip_circumference", role: "secondary" },
-      ],
-      sizes: [
-        ["XS", [null, 82], [60, 68], [84, 92]],
-        ["S", [82, 88], [66, 74], [90, 98]],
-        ["M", [88, 94], [72, 80], [96, 104]],
-        ["L", [94, 100], [78, 86], [102, 110]],
-        ["XL", [100, null], [84, 94], [108, 118]],
-      ].map(([label, chest, waist, hip]) => ({
-        label,
-        body: { chest_circumference: chest, waist_circumference: waist, hip_circumference: hip },
-      })),
-    };
-const chart = sizing.parseChart(chartSource);
+// ask-next (which looks ahead over every askable measurement not entered): the shipped sizing file
+// and women's tops chart unless BODYFIT_SIZING / BODYFIT_CHART name others.
+const sizingPath = process.env.BODYFIT_SIZING ?? join(root, "data/sizing/female.json");
+const chartPath = process.env.BODYFIT_CHART ?? join(root, "data/size-charts/womens-tops.json");
+const sizing = await bodyfit.loadSizing(sizingPath);
+const chart = sizing.parseChart(readFileSync(chartPath, "utf8"));
 const sizingCases = {
   "stature+mass": { stature: 1650, body_mass: 62 },
   "+ chest": { stature: 1650, body_mass: 62, chest_circumference: 910 },
 };
 const sizingReps = Math.max(100, reps * 4);
 console.log(
-  `size recommendation (${chart.info.sizes.length} sizes, ${chart.info.dimensions.length} dimensions), medians of ${sizingReps}, ms`,
+  `size recommendation: ${chartPath} (${chart.info.sizes.length} sizes, ${chart.info.dimensions.length} dimensions), medians of ${sizingReps}, ms`,
 );
 console.log(["case".padEnd(16), "askNext", "wasm call", "call cpu"].join("\t"));
 for (const [name, measurements] of Object.entries(sizingCases))

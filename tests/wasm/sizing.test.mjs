@@ -4,14 +4,14 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import { execFile, spawnSync } from "node:child_process";
-import { existsSync, mkdtempSync, rmSync, writeFileSync } from "node:fs";
+import { existsSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { pathToFileURL } from "node:url";
 import { promisify } from "node:util";
 
 import { createBodyfit, createBodyfitWorker, BodyfitError, SupersededError } from "bodyfit";
-import { cliPath, modelPath } from "./helpers.mjs";
+import { cliPath, modelPath, root } from "./helpers.mjs";
 
 const run = promisify(execFile);
 
@@ -227,6 +227,46 @@ test("a sizing model from its bodyfit-sizing/1 text, path, URL or bytes equals t
     rmSync(dir, { recursive: true, force: true });
     sizing.dispose();
     model.dispose();
+  }
+});
+
+test("the shipped sizing files and example charts: loaded, equal to the models', sane", async () => {
+  const bodyfit = await createBodyfit();
+  for (const sex of ["female", "male"]) {
+    const model = await bodyfit.loadModel(modelPath(sex));
+    const own = model.sizing();
+    const shipped = await bodyfit.loadSizing(join(root, `data/sizing/${sex}.json`));
+    try {
+      // data/sizing/<sex>.json is what `bodyfit sizing` writes from data/models/<sex>.bfmodel.
+      assert.equal(shipped.toJson(), own.toJson(), `data/sizing/${sex}.json is stale`);
+      assert.equal(shipped.sex, sex);
+      for (const file of readdirSync(join(root, "data/size-charts"))) {
+        const text = readFileSync(join(root, "data/size-charts", file), "utf8");
+        if (JSON.parse(text).sex !== sex) continue;
+        const chart = shipped.parseChart(text);
+        const { primary } = chart.info;
+        // On the charts built from ANSUR II (secondaries on their regression on the primary) the
+        // middle of each closed primary interval makes that size the best. Not on the shop's
+        // hand-written chart, whose secondaries may outvote the primary.
+        const built = JSON.parse(text).source?.startsWith("bodyfit size-charts");
+        for (const size of built ? chart.info.sizes : []) {
+          const { lo, hi } = size.body[primary];
+          if (lo === null || hi === null) continue;
+          const entered = { [primary]: (lo + hi) / 2 };
+          const r = shipped.recommend(chart, entered, { entrySd: 0, askNext: false });
+          checkStructure(r, chart, shipped, entered);
+          assert.equal(r.best, size.label, `${file}: ${primary} ${(lo + hi) / 2} mm`);
+        }
+        const r = shipped.recommend(chart, { stature: 1700, body_mass: 70 });
+        checkStructure(r, chart, shipped, { stature: 1700, body_mass: 70 });
+        assert.deepEqual(r, own.recommend(chart, { stature: 1700, body_mass: 70 }));
+        chart.dispose();
+      }
+    } finally {
+      shipped.dispose();
+      own.dispose();
+      model.dispose();
+    }
   }
 });
 
@@ -513,35 +553,69 @@ const cliSkip = !existsSync(cliPath)
     : false;
 
 test("wasm recommendations match the native CLI's `bodyfit size`", { skip: cliSkip }, async () => {
-  const { model, sizing } = await setup();
+  const bodyfit = await createBodyfit();
   const dir = mkdtempSync(join(tmpdir(), "bodyfit-size-native-"));
+  const inlinePath = join(dir, "chart.json");
+  writeFileSync(inlinePath, JSON.stringify(topsChart));
+  const shippedChart = (name) => join(root, "data/size-charts", name);
+  // [sex, chart file, measurements, options]
+  const cases = [
+    ["female", inlinePath, { stature: 1650, body_mass: 62 }, {}],
+    [
+      "female",
+      inlinePath,
+      { stature: 1650, body_mass: 62, chest_circumference: 910 },
+      { fit: "tight" },
+    ],
+    [
+      "female",
+      inlinePath,
+      { chest_circumference: 960, hip_circumference: 1040 },
+      { inStock: ["M", "L"] },
+    ],
+    [
+      "female",
+      inlinePath,
+      { stature: 1720, waist_circumference: 800 },
+      { fit: "loose", entrySd: 5 },
+    ],
+    ["female", shippedChart("womens-tops.json"), { stature: 1630, body_mass: 60 }, {}],
+    [
+      "female",
+      shippedChart("shop-womens-tops.json"),
+      { chest_circumference: 930 },
+      { askNext: false },
+    ],
+    ["male", shippedChart("mens-shirts.json"), { stature: 1780, body_mass: 82 }, {}],
+    [
+      "male",
+      shippedChart("mens-trousers.json"),
+      { waist_circumference: 880, stature: 1800 },
+      { fit: "loose" },
+    ],
+  ];
   try {
-    const chartPath = join(dir, "chart.json");
-    writeFileSync(chartPath, JSON.stringify(topsChart));
-    const sizingPath = join(dir, "female.sizing.json");
-    writeFileSync(sizingPath, sizing.toJson());
-    const chart = sizing.parseChart(topsChart);
-    const cases = [
-      [{ stature: 1650, body_mass: 62 }, {}],
-      [{ stature: 1650, body_mass: 62, chest_circumference: 910 }, { fit: "tight" }],
-      [{ chest_circumference: 960, hip_circumference: 1040 }, { inStock: ["M", "L"] }],
-      [
-        { stature: 1720, waist_circumference: 800 },
-        { fit: "loose", entrySd: 5 },
-      ],
-    ];
-    for (const [i, [measurements, options]] of cases.entries()) {
+    for (const [i, [sex, chartPath, measurements, options]] of cases.entries()) {
+      const model = await bodyfit.loadModel(modelPath(sex));
+      const sizing = model.sizing();
+      const sizingPath = join(dir, `${sex}.sizing.json`);
+      writeFileSync(sizingPath, sizing.toJson());
+      const chart = sizing.parseChart(readFileSync(chartPath, "utf8"));
       const input = join(dir, `in${i}.json`);
       writeFileSync(input, JSON.stringify(measurements));
       const wasm = sizing.recommend(chart, measurements, options);
+      chart.dispose();
+      sizing.dispose();
+      model.dispose();
       for (const source of [
-        ["--model", modelPath("female")],
+        ["--model", modelPath(sex)],
         ["--sizing", sizingPath],
       ]) {
         const args = ["size", "--chart", chartPath, ...source, "--measurements", input];
         if (options.fit) args.push("--fit", options.fit);
         if (options.inStock) args.push("--in-stock", options.inStock.join(","));
         if (options.entrySd !== undefined) args.push("--entry-sd", String(options.entrySd));
+        if (options.askNext === false) args.push("--ask-next", "0");
         const { stdout } = await run(cliPath, args);
         const native = JSON.parse(stdout);
         const what = `case ${i} ${source[0]}`;
@@ -574,10 +648,7 @@ test("wasm recommendations match the native CLI's `bodyfit size`", { skip: cliSk
         }
       }
     }
-    chart.dispose();
   } finally {
     rmSync(dir, { recursive: true, force: true });
-    sizing.dispose();
-    model.dispose();
   }
 });
