@@ -3,6 +3,8 @@
 //   BODYFIT_MODEL=path   the model (default data/models/female.bfmodel)
 //   BENCH_REPS=n         timed estimates per case and stage (default 25, after 5 warm-up runs)
 //   BENCH_NATIVE=0       skip the native side (it runs build/bin/bodyfit estimate per input)
+//   BODYFIT_SIZING=path  the sizing model of the size recommendation (data/sizing/female.json)
+//   BODYFIT_CHART=path   its size chart (data/size-charts/womens-tops.json)
 // Times are medians, wall clock unless marked cpu. "core" is the sum of the estimate's own stage
 // timings (linear, pca, full, measure) on both sides, so the ratio compares the same work; the
 // native side is one estimate per CLI process (its report's timings), so it includes first-touch
@@ -157,6 +159,45 @@ for (const [name, measurements] of Object.entries(cases)) {
 for (const stages of ["linear", "full"])
   if (ratios[stages].length)
     console.log(`median wasm/native ratio, ${stages}: ${median(ratios[stages]).toFixed(2)}`);
+
+// One size recommendation from a loaded sizing model (issue 15 goal: ≤ 1 ms), with and without
+// ask-next (which looks ahead over every askable measurement not entered): the shipped sizing file
+// and women's tops chart unless BODYFIT_SIZING / BODYFIT_CHART name others.
+const sizingPath = process.env.BODYFIT_SIZING ?? join(root, "data/sizing/female.json");
+const chartPath = process.env.BODYFIT_CHART ?? join(root, "data/size-charts/womens-tops.json");
+const sizing = await bodyfit.loadSizing(sizingPath);
+const chart = sizing.parseChart(readFileSync(chartPath, "utf8"));
+const sizingCases = {
+  "stature+mass": { stature: 1650, body_mass: 62 },
+  "+ chest": { stature: 1650, body_mass: 62, chest_circumference: 910 },
+};
+const sizingReps = Math.max(100, reps * 4);
+console.log(
+  `size recommendation: ${chartPath} (${chart.info.sizes.length} sizes, ${chart.info.dimensions.length} dimensions), medians of ${sizingReps}, ms`,
+);
+console.log(["case".padEnd(16), "askNext", "wasm call", "call cpu"].join("\t"));
+for (const [name, measurements] of Object.entries(sizingCases))
+  for (const askNext of [false, true]) {
+    const warm = performance.now();
+    while (performance.now() - warm < 500) sizing.recommend(chart, measurements, { askNext });
+    const call = [];
+    const cpu = [];
+    for (let i = 0; i < sizingReps; i++) {
+      const before = process.cpuUsage();
+      const start = performance.now();
+      sizing.recommend(chart, measurements, { askNext });
+      call.push(performance.now() - start);
+      const used = process.cpuUsage(before);
+      cpu.push((used.user + used.system) / 1000);
+    }
+    console.log(
+      [name.padEnd(16), String(askNext), median(call).toFixed(3), median(cpu).toFixed(3)].join(
+        "\t",
+      ),
+    );
+  }
+chart.dispose();
+sizing.dispose();
 model.dispose();
 
 // The native estimate benchmark (issue 5), when this build has it: warm, in one process.
