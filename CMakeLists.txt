@@ -22,11 +22,11 @@ if(BODYFIT_SANITIZE)
 endif()
 
 if(EMSCRIPTEN)
-  # Debian's emcc needs acorn from /usr/share/nodejs when it links (TOOLCHAIN.md, quirk 1).
+  # Debian's emcc needs acorn from /usr/share/nodejs when it links (docs/toolchain.md §2, quirk 1).
   set(CMAKE_CXX_LINKER_LAUNCHER ${CMAKE_COMMAND} -E env NODE_PATH=/usr/share/nodejs)
   # emcc has its own sysroot and must not see /usr/include (glibc headers). The header-only
   # libraries are reached through Eigen's own folder and a folder of symlinks to just their
-  # headers (quirk 10).
+  # headers (docs/toolchain.md §2, quirk 10).
   add_library(Eigen3::Eigen INTERFACE IMPORTED)
   target_include_directories(Eigen3::Eigen SYSTEM INTERFACE /usr/include/eigen3)
   set(staged "${CMAKE_BINARY_DIR}/staged-include")

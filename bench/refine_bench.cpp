@@ -16,7 +16,7 @@ struct RefineSetup {
   Mesh body;
   Measurer measurer;
   Refiner refiner;
-  std::vector<RefineTarget> three;  // waist +60 mm, hip −30 mm, stature held (STAGE2.md)
+  std::vector<RefineTarget> three;  // waist +60 mm, hip −30 mm, stature held (docs/stage2.md §1)
   std::vector<RefineTarget> all;    // all 24 moved by a random ±1–2 %
 };
 

@@ -1,5 +1,5 @@
 // embind layer: converts between JS values and core types and delegates; no logic lives here
-// (DESIGN.md: manifold's bindings.cpp idiom). Raw names carry a leading underscore; the friendly
+// (docs/design.md §4, manifold's idiom). Raw names carry a leading underscore; the friendly
 // API, the argument checks and the error class live in wasm/src/index.js. Fallible calls return
 // {code, message, ...payload} and never throw; arrays are copied out of wasm memory (.slice()) so
 // callers never hold live views. The one long-lived handle is _Model (JS calls delete()).

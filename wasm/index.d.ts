@@ -114,7 +114,7 @@ export type MeasurementName =
 export type Measurements = { readonly [name: string]: number };
 
 /**
- * How a measurement is taken (METHOD.md §3):
+ * How a measurement is taken (docs/method.md §3):
  *   height     landmark height above the floor (the lowest vertex of the body)
  *   euclidean  straight distance between two landmarks
  *   geodesic   length of a fixed surface path (over the skin)

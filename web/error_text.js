@@ -1,5 +1,5 @@
 // Error codes to words for people. The UI maps codes to text; it never parses messages
-// (DESIGN.md, "Errors"). The message itself is shown only as a detail line.
+// (docs/design.md §3). The message itself is shown only as a detail line.
 import { BodyfitError, WorkerCrashedError } from "bodyfit";
 
 export const kErrorText = {

@@ -304,14 +304,9 @@ TEST(AnsurStats, CliWritesTheStatistics) {
   EXPECT_NE(output.find("InvalidArgument"), std::string::npos) << output;
 }
 
-// ---- The real survey (../shared/data/ansur2), when present ----
+// ---- The real survey (data/ansur2, committed with its provenance) ----
 
-std::string realAnsurDir() {
-  for (const std::string& dir : {std::string(BODYFIT_FIXTURES_DIR "/../../../shared/data/ansur2"),
-                                 std::string("/work/shared/data/ansur2")})
-    if (fs::exists(fs::path(dir) / kSourceFiles[0].fileName)) return dir;
-  return "";
-}
+std::string realAnsurDir() { return BODYFIT_DATA_DIR "/ansur2"; }
 
 // Same keys, strings and integers; doubles within a last-digit flip of the 6-digit rounding (so
 // a different compiler's summation order does not fail the check). Returns the first difference.
@@ -347,7 +342,6 @@ std::string firstDifference(const nlohmann::json& a, const nlohmann::json& b,
 
 TEST(AnsurRealData, MatchesPublishedFacts) {
   const std::string dir = realAnsurDir();
-  if (dir.empty()) GTEST_SKIP() << "ANSUR II CSVs not found at ../shared/data/ansur2";
   auto sexes = computeFolderStatistics(dir);
   ASSERT_TRUE(sexes.isOk()) << sexes.status().toString();
   const SexStatistics& f = sexes.value()[0];
@@ -388,10 +382,9 @@ TEST(AnsurRealData, MatchesPublishedFacts) {
 
 TEST(AnsurRealData, CommittedJsonIsWhatTheToolWrites) {
   const std::string dir = realAnsurDir();
-  if (dir.empty()) GTEST_SKIP() << "ANSUR II CSVs not found at ../shared/data/ansur2";
   auto sexes = computeFolderStatistics(dir);
   ASSERT_TRUE(sexes.isOk()) << sexes.status().toString();
-  auto committed = io::readTextFile(BODYFIT_FIXTURES_DIR "/../../data/ansur2_stats.json");
+  auto committed = io::readTextFile(BODYFIT_DATA_DIR "/ansur2_stats.json");
   ASSERT_TRUE(committed.isOk()) << committed.status().toString();
   const std::string diff = firstDifference(nlohmann::json::parse(toJson(sexes.value())),
                                            nlohmann::json::parse(committed.value()), "$");

@@ -1,5 +1,5 @@
-// Facts about the MakeHuman body basis (MAKEHUMAN.md, issue "Foundation"), checked on the basis the
-// build imported from the npm package.
+// Facts about the MakeHuman body basis (docs/makehuman.md §3, issue "Foundation"), checked on the
+// basis the build imported from the npm package.
 #include "bodyfit/body_basis.h"
 
 #include <gtest/gtest.h>
@@ -56,7 +56,7 @@ TEST(BodyBasis, MirrorMapIsAnInvolutionAndTheTemplateIsSymmetric) {
     ASSERT_EQ(mirror[mirror[i]], i);
     onMidline += mirror[i] == i;
   }
-  EXPECT_EQ(onMidline, 188u);  // MAKEHUMAN.md: 188 vertices on x = 0
+  EXPECT_EQ(onMidline, 188u);  // docs/makehuman.md §3: 188 vertices on x = 0
   EXPECT_LT(mirrorAsymmetry(bodyBasis().alignedTemplate(), mirror), 0.01);
 }
 

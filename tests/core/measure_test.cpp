@@ -162,7 +162,7 @@ TEST(Measure, LandmarksStayInTheirAnatomicalRegions) {
 }
 
 // Values are positive, finite, and girths keep their anatomical order on every extreme body —
-// this catches a loop that fused with the wrong limb (POPULATION.md pitfall 1).
+// this catches a loop that fused with the wrong limb (docs/population.md §3, pitfall 1).
 TEST(Measure, ValuesArePlausibleOnExtremeBodies) {
   for (const NamedBody& nb : kExtremes) {
     auto values = measurer().measure(body(nb.sliders));
@@ -186,8 +186,8 @@ TEST(Measure, ValuesArePlausibleOnExtremeBodies) {
   }
 }
 
-// The default body against the prototype's independently found values (POPULATION.md) where the
-// definitions agree: waist height 1017, chest 891, hip 909, biacromial 393, crotch height 783.
+// The default body against the prototype's independently found values (docs/population.md §2) where
+// the definitions agree: waist height 1017, chest 891, hip 909, biacromial 393, crotch height 783.
 TEST(Measure, DefaultBodyMatchesThePrototypesFigures) {
   auto values = measurer().measure(body({}));
   ASSERT_TRUE(values.isOk());
@@ -216,7 +216,8 @@ double centralDifference(const std::function<double(const Mesh&)>& f, Mesh m, ui
 
 // Every measurement's analytic gradient against central finite differences on its largest
 // entries and on random ones. Girths are compared with the frozen cut (t and hull held fixed),
-// the function whose gradient the engine reports (METHOD.md); the others with the real function.
+// the function whose gradient the engine reports (docs/method.md §3); the others with the real
+// function.
 TEST(Measure, GradientsMatchFiniteDifferences) {
   const Mesh m = body({{"gender", 0.3}, {"weight", 0.6}});
   auto detailed = measurer().measureDetailed(m, true, false);

@@ -73,7 +73,7 @@ std::vector<double> valuesOf(const Mesh& body) {
   return v.isOk() ? v.value() : std::vector<double>();
 }
 
-// STAGE2.md's case: waist +60 mm, hip −30 mm, stature held.
+// The case of docs/stage2.md §1: waist +60 mm, hip −30 mm, stature held.
 std::vector<RefineTarget> waistHipCase(const Mesh& body) {
   const std::vector<double> v = valuesOf(body);
   const int waist = index("waist_circumference"), hip = index("hip_circumference"),
@@ -128,7 +128,7 @@ void print(const std::string& label, const Refinement& r) {
 }
 
 // Smoothness, relative to the size of the change: a point spike has its Laplacian equal to its
-// own displacement, a smooth bump a small fraction of it. STAGE2.md's early-stopped L-BFGS
+// own displacement, a smooth bump a small fraction of it. The prototype's early-stopped L-BFGS
 // (ridges and spikes) had edge differences of 15 mm for changes of that size; the constrained
 // solution keeps the umbrella of Δ within a quarter and neighbours within 0.7 of the largest
 // displacement (measured 0.08–0.16 and 0.2–0.3 on the first basis; up to 0.23 and 0.65 on body 5
@@ -442,8 +442,8 @@ TEST(Refine, PaperLbfgsReducesTheError) {
   EXPECT_TRUE(finiteMesh(out.mesh));
   EXPECT_EQ(out.iterations, 2);
   ASSERT_EQ(out.worstErrorHistory.size(), 3u);
-  // 60 mm asked of the waist: well under half of it is left (STAGE2.md: this formulation needs
-  // thousands of iterations for 1 mm, so no more is asked here).
+  // 60 mm asked of the waist: well under half of it is left (docs/stage2.md §1: this formulation
+  // needs thousands of iterations for 1 mm, so no more is asked here).
   EXPECT_LT(out.worstErrorHistory.back(), 0.4 * out.worstErrorHistory.front());
   for (const RefinedMeasurement& m : out.requested)
     EXPECT_LT(std::abs(m.error), std::abs(m.target - m.start) + 0.5) << m.name;
@@ -520,7 +520,7 @@ TEST(RefineReport, DISABLED_TradeoffTable) {
   RefineOptions planes;
   planes.linearisePlanes = true;
   variants.push_back({"GN, re-cut derivative (linearisePlanes)", planes, &refiner()});
-  variants.push_back({"GN, μ = 1e-2 (STAGE2.md)", RefineOptions(), &spec});
+  variants.push_back({"GN, μ = 1e-2 (stage2.md §1)", RefineOptions(), &spec});
   for (double lambda : {0.5, 0.1, 0.01}) {
     RefineOptions o;
     o.method = RefineMethod::kPaperLbfgs;

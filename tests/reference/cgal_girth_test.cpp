@@ -1,5 +1,5 @@
 // An independent reference for the girth geometry, on 51 bodies (the default and 50 random slider
-// settings; TOOLCHAIN.md, "An independent reference"). CGAL lives only in this one translation unit
+// settings; docs/toolchain.md §6). CGAL lives only in this one translation unit
 // (it takes ~20 s to compile), never in the core.
 //   LoopsAndHullPerimetersMatchCgal: on planes of our own choosing, every loop of cutLoops +
 //     convexHull must match a polyline of CGAL's Polygon_mesh_slicer + CGAL::convex_hull_2. Loops

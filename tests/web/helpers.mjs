@@ -15,7 +15,7 @@ export const kDistDir = path.resolve(process.env.BODYFIT_DIST ?? path.join(kRepo
 export const kResultsDir = path.join(kRepoRoot, "test-results");
 export const kReadyTimeoutMs = 90_000; // SwiftShader compiles shaders slowly on a shared machine
 export const kViewport = { width: 1280, height: 800 };
-// Exactly the flags of docs TOOLCHAIN.md, "Headless browser tests".
+// Exactly the flags of docs/toolchain.md §4.
 const kChromiumArgs = [
   "--no-sandbox",
   "--disable-gpu",

@@ -1,11 +1,11 @@
 // Per-sex statistics of the catalogue measurements in ANSUR II (the 2012 Anthropometric Survey of
 // U.S. Army Personnel; Gordon et al. 2014, NATICK/TR-15/007; US Government work, public domain).
 //
-// Reads the two public CSVs (../shared/data/ansur2/README.md: latin-1, millimetres, `weightkg` in
+// Reads the two public CSVs (data/ansur2/README.md: latin-1, millimetres, `weightkg` in
 // tenths of a kilogram, 0 = not measured) and computes, per sex, the mean, SD, min, max, 1st/99th
 // percentiles, covariance and correlation of every catalogue measurement ANSUR has
-// (docs: ../shared/docs/MEASUREMENTS.md), plus body mass and age. The CSVs are never copied into
-// the repository; only the derived statistics are (data/ansur2_stats.json).
+// (docs/measurements.md §1), plus body mass and age. The statistics are committed as
+// data/ansur2_stats.json; the CSVs are committed too, so a clone regenerates them.
 //
 // Missing values (a 0 cell, the survey's "not measured"):
 // - a subject is dropped from the statistics of a measurement whose value is missing; the
@@ -31,14 +31,14 @@ namespace bodyfit::ansur {
 
 // One output variable: a bodyfit measurement name and how it comes from ANSUR columns.
 struct Variable {
-  const char* name;    // bodyfit name (MEASUREMENTS.md), or "age"
+  const char* name;    // bodyfit name (docs/measurements.md), or "age"
   const char* column;  // ANSUR II column
   double scale;        // value = column * scale
   const char* unit;    // "mm", "kg" or "years"
 };
 
-// THE mapping table: the catalogue measurements in MEASUREMENTS.md order (those ANSUR has), then
-// age. Column names match the CSV header case-insensitively (the files disagree on case).
+// THE mapping table: the catalogue measurements in docs/measurements.md §1 order (those ANSUR has),
+// then age. Column names match the CSV header case-insensitively (the files disagree on case).
 inline constexpr std::array<Variable, 24> kVariables = {{
     {"stature", "stature", 1.0, "mm"},
     {"cervicale_height", "cervicaleheight", 1.0, "mm"},
@@ -53,8 +53,9 @@ inline constexpr std::array<Variable, 24> kVariables = {{
     {"back_waist_length", "waistbacklength", 1.0, "mm"},
     // crotchlengthomphalion already runs from the front omphalion through the crotch to the back
     // omphalion level (female mean 621 mm); crotchlengthposterioromphalion (342 mm) is its back
-    // part, so MEASUREMENTS.md's sum of the two counts the back twice (963 mm, against 574-607 mm
-    // for the same path on the default bodies). Decided by measurement: the front column alone.
+    // part, so the sum of the two (a first catalogue's rule) counts the back twice (963 mm, against
+    // 574-607 mm for the same path on the default bodies). Decided by measurement: the front column
+    // alone.
     {"crotch_length", "crotchlengthomphalion", 1.0, "mm"},
     {"head_circumference", "headcircumference", 1.0, "mm"},
     {"neck_circumference", "neckcircumference", 1.0, "mm"},
@@ -96,7 +97,7 @@ inline constexpr const char* kAttribution =
     "ANSUR II (2012 Anthropometric Survey of U.S. Army Personnel), Gordon et al. 2014, "
     "NATICK/TR-15/007; US Government work, public domain";
 inline constexpr const char* kRegenerateCommand =
-    "build/bin/bodyfit ansur-stats --ansur ../shared/data/ansur2 --out data/ansur2_stats.json";
+    "build/bin/bodyfit ansur-stats --ansur data/ansur2 --out data/ansur2_stats.json";
 
 // A parsed CSV: the header and the records, cells as raw bytes (latin-1 passes through).
 struct CsvTable {

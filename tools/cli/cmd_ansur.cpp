@@ -12,7 +12,7 @@ int runAnsurStats(const Args& args) {
     return fail(args.command,
                 Status(ErrorCode::kInvalidArgument,
                        "--ansur DIR is required (the folder holding ANSUR_II_FEMALE_Public.csv and "
-                       "ANSUR_II_MALE_Public.csv, e.g. ../shared/data/ansur2)"));
+                       "ANSUR_II_MALE_Public.csv, e.g. data/ansur2)"));
   auto sexes = ansur::computeFolderStatistics(args.get("ansur"));
   if (!sexes.isOk()) return fail(args.command, sexes.status());
   const std::string out = args.get("out", "data/ansur2_stats.json");

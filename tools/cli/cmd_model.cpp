@@ -123,7 +123,7 @@ int runTrain(const Args& args) {
       {"last", options.bodyIds.back()}};
   provenance["definitions"] = set.value().provenance;
   options.provenanceJson = provenance.dump();
-  // The headline subset of ../shared/docs/METHOD.md §5 (issue 4), when these definitions have it.
+  // The headline subset of docs/method.md §5 (issue 4), when these definitions have it.
   std::vector<std::string> headline = {"stature", "body_mass", "chest_circumference",
                                        "waist_circumference", "hip_circumference"};
   bool haveHeadline = true;

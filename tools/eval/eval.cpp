@@ -955,7 +955,7 @@ Result<EvalReport> evaluate(const std::vector<ModelInput>& models, const EvalOpt
   std::ostringstream md;
   md << "# Evaluation of estimation\n\n"
      << "Written by `bodyfit eval` (tools/eval/eval.h); the JSON twin holds every figure. "
-     << "Method: ../shared/docs/METHOD.md §5, issue 5. Errors are |achieved − requested|, "
+     << "Method: docs/method.md §5, issue 5. Errors are |achieved − requested|, "
      << "achieved measured on the output mesh with the same engine; vertex errors are mean "
      << "per-vertex distances to the true body. Defaults: stages full, stage 1 "
      << (options.estimate.pcaSolver == PcaSolver::kGaussNewton ? "Levenberg–Marquardt" : "L-BFGS")

@@ -1,4 +1,5 @@
-// `bodyfit eval`: how well estimation (bodyfit/estimate.h) does, measured (METHOD.md §5, issue 5).
+// `bodyfit eval`: how well estimation (bodyfit/estimate.h) does, measured (docs/method.md §5, issue
+// 5).
 //
 // Per model (one sex):
 //   held-out  population bodies never trained on, all measurements given: |achieved − requested|

@@ -249,7 +249,7 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
            "normal is within 45 degrees of horizontal");
 
   // The back point of the neck plane: 20 degrees up from the front point (normal to the
-  // forward-leaning neck; POPULATION.md found a horizontal cut catches the trapezius, 430 vs
+  // forward-leaning neck; docs/population.md §2: a horizontal cut catches the trapezius, 430 vs
   // 339 mm). A vertex, not an angle, so the plane follows the neck of every body.
   BODYFIT_ASSIGN_OR_RETURN(
       uint32_t neckBack,
@@ -307,7 +307,7 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
            "60 mm of the buttock level");
   L.vertex("hip_r", b.mirror[hipL], "mirror image of hip_l");
 
-  // --- Arms (prototype landmarks, POPULATION.md; checked to be mirror pairs) ------------------
+  // --- Arms (prototype landmarks, docs/population.md §2; checked to be mirror pairs) -----------
   struct Fixed {
     const char* left;
     const char* right;
@@ -321,7 +321,8 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
   for (const Fixed& f : arms) {
     if (b.mirror[f.l] != f.r || !(x(f.l) > 0))
       return Status(ErrorCode::kModelFormat, std::string(f.left) + ": template changed");
-    const std::string how = std::string(f.how) + "; picked by hand on the template (POPULATION.md)";
+    const std::string how =
+        std::string(f.how) + "; picked by hand on the template (docs/population.md, landmarks)";
     L.vertex(f.left, f.l, how);
     L.vertex(f.right, f.r, "mirror image of " + std::string(f.left));
   }
@@ -384,7 +385,7 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
          "mean of the narrowest left-leg ring between 60 and 160 mm above the ankle joint (" +
              mm(narrowY) + " above the floor)");
 
-  // --- Measurements, in MEASUREMENTS.md order ---------------------------------------------------
+  // --- Measurements, in docs/measurements.md §1 order -----------------------------------------
   MeasurementSet& set = L.set();
   set.vertexCount = b.count();
   set.armVertices.clear();

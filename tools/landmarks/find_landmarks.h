@@ -1,5 +1,5 @@
 // Finds bodyfit's landmarks on the MakeHuman template by written rules and assembles the 24
-// measurement definitions of ../shared/docs/MEASUREMENTS.md (data/measurements.json). Run once
+// measurement definitions of docs/measurements.md §1 (data/measurements.json). Run once
 // when the template changes; the output is committed, and a test checks it is what this writes.
 #pragma once
 

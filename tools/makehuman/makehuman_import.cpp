@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 constexpr double kDecimetreToMm = 100.0;
-// targets.bin stores int16 offsets in units of 1e-3 decimetre = 0.1 mm (MAKEHUMAN.md).
+// targets.bin stores int16 offsets in units of 1e-3 decimetre = 0.1 mm (docs/makehuman.md §2).
 constexpr double kSourceScaleMm = 0.1;
 // The basis stores symmetrised offsets (a + mirror(b)) / 2 exactly, in half source units.
 constexpr double kOffsetScaleMm = kSourceScaleMm / 2;
@@ -29,7 +29,7 @@ constexpr const char* kCategoryFile = "src/json/targets/target-category-data.jso
 constexpr const char* kModelingFile = "src/json/modifiers/modeling_modifiers.json";
 constexpr const char* kMeasureFile = "src/json/modifiers/measurement_modifiers.json";
 
-// Modifier groups that shape the body (MAKEHUMAN.md); the rest are face and expression.
+// Modifier groups that shape the body (docs/makehuman.md §4); the rest are face and expression.
 const std::set<std::string> kBodyGroups = {"measure",  "torso",  "hip",  "stomach",
                                            "buttocks", "pelvis", "legs", "armslegs",
                                            "neck",     "breast", "head"};
@@ -65,7 +65,7 @@ Result<Mesh> readTemplate(const fs::path& file) {
     if (!vertices[i].is_number()) return formatError(file, "vertex coordinate is not a number");
     mesh.positions.push_back(static_cast<float>(vertices[i].get<double>() * kDecimetreToMm));
   }
-  // Every face is type 11: quad + material + per-vertex uv = 10 ints (MAKEHUMAN.md).
+  // Every face is type 11: quad + material + per-vertex uv = 10 ints (docs/makehuman.md §3).
   const json& faces = model["faces"];
   for (std::size_t f = 0; f + 10 <= faces.size(); f += 10) {
     if (faces[f] != 11) return formatError(file, "face stream entry is not of type 11");
@@ -254,8 +254,8 @@ Result<BodyBasis> importBodyBasis(const std::string& packageDir) {
   BODYFIT_ASSIGN_OR_RETURN(json categories, readJson(pkg / kCategoryFile));
   if (!list.is_object() || !list["targets"].is_object())
     return formatError(pkg / kTargetListFile, "lacks a 'targets' object");
-  // Row t of targets.bin is the t-th key in sorted order (MAKEHUMAN.md); json objects iterate
-  // sorted, but sort explicitly so this does not depend on the container.
+  // Row t of targets.bin is the t-th key in sorted order (docs/makehuman.md §2); json objects
+  // iterate sorted, but sort explicitly so this does not depend on the container.
   std::vector<std::string> keys;
   for (auto it = list["targets"].begin(); it != list["targets"].end(); ++it)
     keys.push_back(it.key());

@@ -90,7 +90,7 @@ constexpr double kAgeSliderMin = 0.5, kAgeSliderMax = 0.85;
 // used as one more shape knob).
 constexpr double kAgePriorScale = 10;
 
-// MAKEHUMAN.md: age slider a ≥ 0.5 is 25 + 130 (a − 0.5) years.
+// docs/makehuman.md §4: age slider a ≥ 0.5 is 25 + 130 (a − 0.5) years.
 double ageSlider(double years) {
   return std::clamp(0.5 + (years - 25) / 130, kAgeSliderMin, kAgeSliderMax);
 }
@@ -543,7 +543,8 @@ std::vector<SliderSpec> freeSliders(const std::string& sex) {
   // torso in 73 % of the women (triangle pairs under the bust); at ≤ 0.7, with measure-bust
   // ≤ 0.5 and torso-muscle-dorsi ≤ 0.5 (folds behind the armpit), 13 %, at 2 % failed fits.
   if (sex == "female") s.push_back({"breastsize", 0, 0.7, 0.5});
-  // The 20 measure-* modifiers; waist-to-hip near −1 draws a belt-like groove (POPULATION.md 5).
+  // The 20 measure-* modifiers; waist-to-hip near −1 draws a belt-like groove (docs/population.md
+  // §3, pitfall 5).
   for (const char* m :
        {"measure-neckcirc",       "measure-neckheight",     "measure-upperarm",
         "measure-upperarmlenght", "measure-lowerarmlenght", "measure-wrist",
@@ -556,10 +557,10 @@ std::vector<SliderSpec> freeSliders(const std::string& sex) {
     const bool bust = std::string(m) == "measure-bust";
     s.push_back({m, waistToHip ? -0.5 : -1.0, waistToHip || bust ? 0.5 : 1.0, 0});
   }
-  // POPULATION.md's shape sliders, plus (measured, not in the prototype's list) the vertical
-  // scales of torso, hips and neck, the hip height, the back and chest muscles and the shoulder
-  // muscle: this catalogue fits 20 measurements, not 12, and without them 11 % of female fits
-  // stayed above 0.05 SD (cervicale / crotch heights, crotch length and shoulder girth held by
+  // docs/population.md §4's shape sliders, plus (measured, not in the prototype's list) the
+  // vertical scales of torso, hips and neck, the hip height, the back and chest muscles and the
+  // shoulder muscle: this catalogue fits 20 measurements, not 12, and without them 11 % of female
+  // fits stayed above 0.05 SD (cervicale / crotch heights, crotch length and shoulder girth held by
   // bounds); with them 2 %.
   for (const char* m :
        {"torso-scale-depth", "torso-scale-horiz", "torso-vshape", "hip-scale-depth",
@@ -796,8 +797,8 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     };
     attempt(ctx);
     // Self-intersecting: once more with every modifier's range shrunk towards its prior
-    // (POPULATION.md: prefer tighter bounds over rejecting, which biases the tails; measured,
-    // the dropped women were the small ones: mass −0.9 SD, thigh girth −1.05 SD).
+    // (docs/population.md §3, pitfall 6: prefer tighter bounds over rejecting, which biases the
+    // tails; measured, the dropped women were the small ones: mass −0.9 SD, thigh girth −1.05 SD).
     if (c.intersects && options.tighterRetry > 0 && options.tighterRetry < 1) {
       attempt(tight);
       c.body.fit.tightened = true;

@@ -1,5 +1,5 @@
 // The training population: MakeHuman bodies whose measurements follow ANSUR II (issue 4,
-// deliverables 2 and 3; method from ../shared/docs/POPULATION.md "Method that worked").
+// deliverables 2 and 3; method from docs/population.md §4).
 //
 // Per body: draw a measurement vector from the ANSUR multivariate normal of one sex (the catalogue
 // measurements ANSUR has, body mass and age), then fit slider values θ by bounded least squares,
@@ -99,7 +99,7 @@ struct PopulationOptions {
   std::function<void(std::size_t, std::size_t)> progress;
 };
 
-// Free sliders and their bounds for one sex (POPULATION.md "Method that worked").
+// Free sliders and their bounds for one sex (docs/population.md §4).
 struct SliderSpec {
   std::string name;
   double lo = 0, hi = 1;

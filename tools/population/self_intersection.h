@@ -1,5 +1,5 @@
-// Self-intersection gate for generated bodies (POPULATION.md pitfall 6: the heaviest bodies fold
-// the pubic region under the belly and push the thighs through each other).
+// Self-intersection gate for generated bodies (docs/population.md §3, pitfall 6: the heaviest
+// bodies fold the pubic region under the belly and push the thighs through each other).
 //
 // Four checks, each counted:
 //   flipped      triangles whose normal turned more than 90° from the template's (a fold);

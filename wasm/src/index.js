@@ -1,5 +1,5 @@
 // The public entry of the bodyfit package: the same import works in browsers, Web Workers and
-// Node >= 20. The wasm module is built for web and worker environments (TOOLCHAIN.md); under
+// Node >= 20. The wasm module is built for web and worker environments (docs/toolchain.md §2, quirk 2); under
 // node the loader reads the .wasm itself and hands it over as wasmBinary. This file is the
 // friendly layer over the raw embind names (manifold's bindings.js idiom): argument checks,
 // BodyfitError, plain result objects; the types and their documentation are in ../index.d.ts.

@@ -3,7 +3,7 @@
 //
 // body = template + Σ_t weight_t · offset_t, weight_t = Π of the factors the target names. A factor
 // is a macro token ("female", "young", "maxweight", "african" ...) computed from the macro sliders
-// by MakeHuman's documented mixing rules (../shared/docs/MAKEHUMAN.md), or one side of a simple
+// by MakeHuman's documented mixing rules (docs/makehuman.md §4), or one side of a simple
 // modifier ("measure-waist:incr" = max(0, v), ":decr" = max(0, −v)). Left and right limb targets
 // name the same slider, so bodies stay mirror-symmetric. Loads from bytes: the core does no I/O.
 //

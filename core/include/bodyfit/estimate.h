@@ -1,4 +1,4 @@
-// Estimation: tape measurements in, a body out (METHOD.md §2–4, after Wuhrer & Shu 2013).
+// Estimation: tape measurements in, a body out (docs/method.md §2–4, after Wuhrer & Shu 2013).
 //   linear  condition the model's joint Gaussian of (PCA weights, measurements) on the given
 //           subset: the body's weights, and the predicted mean ± SD of every measurement left out
 //   pca     stage 1: L-BFGS on the PCA weights so the body meets the given measurements, with the

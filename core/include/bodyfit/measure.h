@@ -1,9 +1,9 @@
-// The measurement engine: the 24 tape measurements of ../shared/docs/MEASUREMENTS.md on any body
+// The measurement engine: the 24 tape measurements of docs/measurements.md §1 on any body
 // with the template's topology, with analytic gradients and the geometry used ("explain").
 //
 // Definitions are data (a MeasurementSet, JSON): landmarks are weighted sums of template vertices,
 // found once on the template and shipped with it (data/measurements.json, later inside every
-// model file), so every body and every tool measures the same way. Kinds (METHOD.md §3):
+// model file), so every body and every tool measures the same way. Kinds (docs/method.md §3):
 //   height     landmark y above the floor (the lowest vertex of the body)
 //   euclidean  straight distance between two landmarks
 //   geodesic   length of a fixed surface path (vertices and edge points) found once on the
@@ -74,8 +74,8 @@ struct MeasurementDefinition {
   bool allLoops = false;  // hull over every loop the plane cuts (shoulder girth: both arms)
   // Which cut points of the chosen loop the tape goes around. Applied after choosing the loop,
   // so a loop where limbs have fused with the torso or with each other is not split first
-  // (POPULATION.md): kTorso drops points on arm edges (chest girth under the arms), kArm keeps
-  // only them (upper arm pressed to the chest), kLeft keeps x >= 0 (one thigh of thighs that
+  // (docs/population.md §3): kTorso drops points on arm edges (chest girth under the arms), kArm
+  // keeps only them (upper arm pressed to the chest), kLeft keeps x >= 0 (one thigh of thighs that
   // touch: the tape closes along the midline).
   enum class Keep { kAll, kTorso, kArm, kLeft };
   Keep keep = Keep::kAll;
@@ -134,7 +134,7 @@ class Measurer {
   Result<std::vector<double>> measure(const Mesh& body) const;
 
   // Values plus, on request, gradients (girths: cut parameters t and hull membership held fixed,
-  // METHOD.md) and explain geometry.
+  // docs/method.md §3) and explain geometry.
   Result<std::vector<MeasurementResult>> measureDetailed(const Mesh& body, bool gradients,
                                                          bool explain) const;
 

@@ -1,5 +1,6 @@
-// The statistical shape model (METHOD.md §2, after Wuhrer & Shu 2013): a PCA of registered bodies,
-// the joint Gaussian of (PCA weights W, measurements P) and the full-set regression W = B·[P; 1].
+// The statistical shape model (docs/method.md §2, after Wuhrer & Shu 2013): a PCA of registered
+// bodies, the joint Gaussian of (PCA weights W, measurements P) and the full-set regression W =
+// B·[P; 1].
 //
 //   X = A w + μ            reconstruct()        A: 3V×K, orthonormal columns; μ: 3V (mm)
 //   w = Aᵀ (X − μ)         project()

@@ -1,8 +1,8 @@
-// Stage 2 of the fit (METHOD.md §4): per-vertex refinement of a body so that it has the requested
+// Stage 2 (docs/method.md §4): per-vertex refinement of a body so that it has the requested
 // measurements, going beyond the space the shape model spans, with a smoothness prior on the
 // displacement from the start mesh.
 //
-// Two solvers (../shared/docs/STAGE2.md, docs/stage2.md):
+// Two solvers (docs/stage2.md):
 //   kConstrainedGaussNewton (default)  minimum-energy displacement Δ = X − X_start in the metric
 //       A = 4L + 2μI + 2βLᵀL (L the uniform graph Laplacian), with the requested measurements as
 //       (slightly damped) constraints, solved by Gauss–Newton / SQP steps. A is factored once per
@@ -30,8 +30,8 @@ namespace bodyfit {
 // needs another Refiner.
 struct RefinerOptions {
   // Anchor weight: the 2μI term. Stops the membrane's near-null modes (rigid shifts of limbs)
-  // from moving legs and feet (STAGE2.md: 3.8 mm of drift without it), and sets how far a change
-  // spreads. STAGE2.md's 1e-2 still moved the ankles 1.7 mm for a waist/hip change on heavy
+  // from moving legs and feet (stage2.md §1: 3.8 mm drift without it), and sets how far a change
+  // spreads. Its 1e-2 still moved the ankles 1.7 mm for a waist/hip change on heavy
   // bodies; 5e-2 keeps them under 0.5 mm for ~13 % more umbrella (docs/stage2.md).
   double mu = 5e-2;
   // Bi-Laplacian weight: the 2βLᵀL term. Removes point spikes at sharp hull corners.
@@ -70,7 +70,7 @@ struct RefineOptions {
 
   // --- Constrained Gauss–Newton ---
   // GN steps per outer iteration on the frozen cut (1 or 2). The second reuses the first's
-  // factorised constraint block; more than one is rarely worth it (STAGE2.md: re-cut instead).
+  // factorised constraint block; more than one is rarely worth it (stage2.md §1: re-cut).
   int innerSteps = 1;
   // Later outer iterations keep the first iteration's constraint block and directions (a chord
   // step) instead of forming new ones from the re-cut mesh's gradients. The residual is still
@@ -158,7 +158,7 @@ struct Refinement {
   double solveMs = 0;    // everything else
 };
 
-// What building the prior cost (STAGE2.md: build it per model at load, or cache it).
+// What building the prior cost (docs/stage2.md §1: build it per model at load, or cache it).
 struct RefinerFactorStats {
   std::size_t vertices = 0;
   std::size_t soleVertices = 0;    // anchored by floorAnchor

@@ -1,5 +1,6 @@
-// Shortest paths on a mesh, found once on the template for the geodesic measurements (METHOD.md
-// §3): along the edges (Dijkstra, edge length as cost) and across the faces (the tape's path).
+// Shortest paths on a mesh, found once on the template for the geodesic measurements
+// (docs/method.md §3): along the edges (Dijkstra, edge length as cost) and across the faces (the
+// tape's path).
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,4 @@
-// Learning the shape model from registered bodies (METHOD.md §2; Wuhrer & Shu 2013, §4):
+// Learning the shape model from registered bodies (docs/method.md §2; Wuhrer & Shu 2013, §4):
 //
 //  1. Measure every body (Measurer, definition order) and split off a held-out test set
 //     (deterministic from the seed; never trained on).

@@ -1,5 +1,5 @@
 // Derivatives of MakeHuman's mixing rules (macro_weights.cpp restates them from
-// ../shared/docs/MAKEHUMAN.md) and the chain rule to measurements. Right-hand derivatives
+// docs/makehuman.md §4) and the chain rule to measurements. Right-hand derivatives
 // throughout: see body_jacobian.h.
 #include "bodyfit/body_jacobian.h"
 

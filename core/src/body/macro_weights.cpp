@@ -1,5 +1,5 @@
 // Factor values for MakeHuman's body mixing. The rules are facts about the data, restated in
-// ../shared/docs/MAKEHUMAN.md ("Making a body"); no MakeHuman code is used.
+// docs/makehuman.md §4 ("Making a body"); no MakeHuman code is used.
 #include <algorithm>
 #include <cmath>
 #include <string>

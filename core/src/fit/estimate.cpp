@@ -1,5 +1,5 @@
-// Estimation from measurements (Wuhrer & Shu 2013, METHOD.md §2–4): conditional-Gaussian linear
-// prediction, stage 1 on the PCA weights (fit/stage1.h), stage 2 per-vertex refinement, then
+// Estimation from measurements (Wuhrer & Shu 2013, docs/method.md §2–4): conditional-Gaussian
+// linear prediction, stage 1 on the PCA weights (fit/stage1.h), stage 2 per-vertex refinement, then
 // untangling, the crossing retry and the back-off.
 #include "bodyfit/estimate.h"
 

@@ -2,7 +2,7 @@
 //
 // Implements the refinement stage of Wuhrer & Shu, "Estimating 3D Human Shapes from Measurements"
 // (Machine Vision and Applications 24(6), 2013, §4: extrapolate beyond the shape space with a
-// smoothness prior on the displacement), solved as ../shared/docs/STAGE2.md measured works best:
+// smoothness prior on the displacement), solved as docs/stage2.md §1 measured works best:
 // instead of L-BFGS on (1 − λ)E_m + λE_s, take the λ → 0 limit, i.e. the requested measurements
 // become constraints and the displacement Δ = X − X_start is the one of least prior energy
 //   min ½ ΔᵀAΔ  s.t.  m_i(X_start + Δ) = t_i,     A = 4L + 2μI + 2βLᵀL (+ 2κ on the soles)
@@ -18,10 +18,10 @@
 // G = J A⁻¹ Jᵀ is assembled from forward solves only (A⁻¹ = Pᵀ L⁻ᵀ D⁻¹ L⁻¹ P, so G = Wᵀ D⁻¹ W
 // with W = L⁻¹ P Jᵀ), which are cheap because each J row touches a few hundred vertices and a
 // column-oriented forward solve only visits the rows it reaches; Δ then costs one backward solve
-// with the three coordinates interleaved. This is STAGE2.md's "work in the small
+// with the three coordinates interleaved. This is stage2.md §1's "work in the small
 // measurement-space block directly", so the cost barely grows with the number of measurements.
 //
-// Two measured departures from STAGE2.md's prototype (docs/stage2.md has the numbers):
+// Two measured departures from its prototype (docs/stage2.md §5 has the numbers):
 //  - Later iterations are chord steps: the first linearisation's G and W with the re-cut mesh's
 //    residual. Same fixed point, one backward solve per iteration, and on the 60 test cases it
 //    converged more often than relinearising every time (whose directions chase hull points and
@@ -546,7 +546,7 @@ Result<Refiner> Refiner::create(const Mesh& templateMesh, const Measurer& measur
 
   // A's lower triangle, column by column from the 1- and 2-rings (no sparse products: they cost
   // more than the factorisation, and several times more in wasm). L is the uniform
-  // (combinatorial) Laplacian, degree on the diagonal and −1 per edge; E_s of METHOD.md (both
+  // (combinatorial) Laplacian, degree on the diagonal and −1 per edge; E_s of method.md §4 (both
   // ordered pairs) is 2ΔᵀLΔ, so its Hessian is 4L. Column j of L² is d_j L_j − Σ_{k∈N(j)} L_k.
   // The anchor is 2μ everywhere and 2(μ + κ) on the soles.
   double floorY = std::numeric_limits<double>::infinity();

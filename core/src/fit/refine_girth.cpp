@@ -2,7 +2,7 @@
 // them), and the derivative of a re-cut girth, which the engine's gradient is not.
 //
 // The engine's girth gradient holds the cut fixed: the edges, their parameters t and the hull
-// order (METHOD.md §3), so its q points leave the plane when vertices move across it, and the
+// order (docs/method.md §3), so its q points leave the plane when vertices move across it, and the
 // plane itself does not follow the landmarks that place it (origin; limb axis; the second point
 // of the head and neck planes). The girth the engine reports after a re-cut does both. With the
 // hull membership still frozen, each hull point slides along its edge e = p_b − p_a to stay on

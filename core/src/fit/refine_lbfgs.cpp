@@ -1,7 +1,7 @@
 // Stage 2 as the paper states it, kept to compare against the constrained Gauss–Newton default.
 //
 // Wuhrer & Shu, "Estimating 3D Human Shapes from Measurements" (MVA 24(6), 2013), §4 as restated
-// in METHOD.md: minimise
+// in docs/method.md §4: minimise
 //   E = (1 − λ) E_m(X) + λ E_s(X),   E_s = Σ_i Σ_{j∈N(i)} |Δp_i − Δp_j|²,   Δ = X − X_start,
 //   E_m = Σ over the segments of every requested measurement of (|p_a − p_b|² − l_t²)²
 // by L-BFGS (LBFGSpp) over all 3V coordinates. Euclidean measurements are one segment with l_t
@@ -13,8 +13,8 @@
 // error). body_mass, which the paper does not have, is one "segment" of length
 // massScaleMmPerKg × mass.
 //
-// ../shared/docs/STAGE2.md measured this to need λ ≤ 0.1 and thousands of iterations for 1 mm, and
-// to leave spikes when stopped early; docs/stage2.md has this implementation's numbers.
+// The prototype of docs/stage2.md §1 measured this to need λ ≤ 0.1 and thousands of iterations for
+// 1 mm, and to leave spikes when stopped early; docs/stage2.md has this implementation's numbers.
 #include <LBFGS.h>
 
 #include <Eigen/Core>

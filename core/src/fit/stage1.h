@@ -1,4 +1,4 @@
-// Stage 1 (METHOD.md §3): from the linear prediction to PCA weights whose body meets the
+// Stage 1 (docs/method.md §4): from the linear prediction to PCA weights whose body meets the
 // requested measurements, by Levenberg–Marquardt (the default) or the paper's L-BFGS.
 #pragma once
 

@@ -4,7 +4,7 @@
 // Predicates" (DCG 18(3), 1997): a floating-point filter, then an exact sum of error-free
 // products, then, for inputs whose products would overflow or underflow, an exact fixed-point sum.
 //
-// Why exact rather than toleranced (METHOD.md §3): the first Graham scan of this project had a
+// Why exact rather than toleranced (docs/method.md §3): the first Graham scan of this project had a
 // faulty to-left test, and a hull on an inconsistent test can be non-convex or lose extreme points.
 #include <algorithm>
 #include <array>

@@ -8,7 +8,7 @@
 namespace bodyfit {
 namespace {
 
-// snprintf rather than iostream: the core links no stream library (DESIGN.md, layering).
+// snprintf rather than iostream: the core links no stream library (docs/design.md §2).
 template <typename... Args>
 std::string format(const char* fmt, Args... args) {
   char buffer[256];

@@ -1,4 +1,4 @@
-// Plane–mesh intersection by a half-edge walk (METHOD.md §3), and the branch-free orthonormal
+// Plane–mesh intersection by a half-edge walk (docs/method.md §3), and the branch-free orthonormal
 // basis of Duff et al., "Building an Orthonormal Basis, Revisited" (JCGT 6(1), 2017).
 //
 // Every vertex is classified once as above (signed distance >= 0) or below. With a binary side a

@@ -1,5 +1,5 @@
 // Cutting a triangle mesh with a plane, and the 2D convex hull of the cut: the geometry behind
-// every girth (METHOD.md §3, "Circumference"). Private to the core; tests include it directly.
+// every girth (docs/method.md §3, "Girth"). Private to the core; tests include it directly.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,7 +18,7 @@ struct Plane {
 };
 
 // A point where the plane crosses mesh edge (a, b): position = (1 − t)·p_a + t·p_b, t ∈ [0, 1].
-// t is held fixed when girth gradients flow back to p_a and p_b (METHOD.md).
+// t is held fixed when girth gradients flow back to p_a and p_b (docs/method.md §3).
 struct CutPoint {
   uint32_t a = 0, b = 0;
   double t = 0;

@@ -1,4 +1,4 @@
-// The measurement engine (METHOD.md §3): values, analytic gradients and explain geometry for
+// The measurement engine (docs/method.md §3): values, analytic gradients and explain geometry for
 // heights, straight distances, fixed geodesic paths, plane-cut convex-hull girths and mass.
 #include "bodyfit/measure.h"
 
@@ -166,7 +166,7 @@ static Plane girthPlane(const MeasurementSet& set, const MeasurementDefinition& 
     case GirthPlane::Normal::kVertical: {
       const double tilt = m.plane.tiltDegrees * M_PI / 180;
       // The normal leans forward (towards +z) by `tilt`: the plane rises towards the back, normal
-      // to the forward-leaning neck (METHOD.md; POPULATION.md's neck plane).
+      // to the forward-leaning neck (docs/population.md §2, the neck plane).
       plane.normal = Vector3d(0, std::cos(tilt), std::sin(tilt));
       break;
     }

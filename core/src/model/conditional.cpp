@@ -1,5 +1,5 @@
 // Conditioning the model's joint Gaussian of (PCA weights, measurements) on any subset of the
-// measurements (METHOD.md §2, the product's extension of the paper's full-set regression).
+// measurements (docs/method.md §2, the product's extension of the paper's full-set regression).
 #include <algorithm>
 #include <cmath>
 

@@ -1,5 +1,5 @@
 // ShapeModel: consistency checks, basis storage (float32 or per-column int16) and the linear maps
-// of METHOD.md §2 (reconstruct, project, regress). The file format is in model_file.cpp.
+// of docs/method.md §2 (reconstruct, project, regress). The file format is in model_file.cpp.
 #include <algorithm>
 #include <cassert>
 #include <cmath>

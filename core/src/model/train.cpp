@@ -1,4 +1,4 @@
-// Training the shape model (METHOD.md §2; Wuhrer & Shu, "Estimating 3D Human Shapes from
+// Training the shape model (docs/method.md §2; Wuhrer & Shu, "Estimating 3D Human Shapes from
 // Measurements", MVA 24(6) 2013, §4: PCA of the registered bodies, then a linear map from the
 // measurements to the PCA weights). The steps and their choices are documented in bodyfit/train.h.
 #include "bodyfit/train.h"
