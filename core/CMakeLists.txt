@@ -1,4 +1,4 @@
-# The core: std, Eigen and header-only numerics only; no file system, no iostream (docs/design.md §2).
+# The core: std, Eigen and header-only numerics; no file system, no iostream (docs/design.md §2).
 add_library(bodyfit_core STATIC
   src/status.cpp
   src/geometry/mesh.cpp

@@ -1,4 +1,4 @@
-// Checks the layering rules of docs/design.md §2 that the compiler cannot: the core does no I/O and knows
+// Checks the layering rules (docs/design.md §2) the compiler cannot: the core does no I/O, knows
 // nothing of emscripten or the tools; the bindings include only public core headers; the web app
 // uses the wasm package by its public entry only. Prints each violation; exits 1 if any.
 import { readFileSync, readdirSync, statSync } from "node:fs";

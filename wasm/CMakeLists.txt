@@ -1,5 +1,5 @@
 # The browser module: the core plus a thin embind layer, as one ES module + .wasm for browsers and
-# workers (docs/toolchain.md §2, quirk 2: -sEXPORT_ES6 with a node environment is broken, so node tests pass
+# workers (docs/toolchain.md §2: -sEXPORT_ES6 with a node environment is broken, so node tests pass
 # wasmBinary and run this very file).
 #
 # Exceptions: LBFGSpp (stage 1's L-BFGS solver) reports line-search trouble by throwing and

@@ -1,6 +1,7 @@
 // Page entry: wires the viewer, the measurement editor and the estimator (a Web Worker) together.
-// State is mirrored on <body data-state="loading|ready|error"> and on window.__bodyfit (a test
-// hook). While a slider moves, a linear estimate runs once per frame; on release, the full one.
+// The page's state is page_state.js's; where it stands is mirrored on
+// <body data-state="loading|ready|error"> and shown to tests by test_hook.js (window.__bodyfit).
+// While a slider moves, a linear estimate runs once per frame; on release, the full one.
 import { WorkerCrashedError } from "bodyfit";
 import { kErrorText, errorCode } from "./error_text.js";
 import { renderFitSummary } from "./fit_summary.js";
@@ -14,9 +15,8 @@ import { labelOf, rangeOf, quantise, acceptMeasurements } from "./measurements.j
 import { NoticePanel } from "./notice_panel.js";
 import { copyText } from "./clipboard.js";
 import { measurementsJson, parseMeasurementsJson, download } from "./measurements_file.js";
-
-// Round-trip times kept per stage for the medians in the status line and the test hook.
-const kTimingWindow = 50;
+import { createUserState, createPageStatus, recordTiming, mark } from "./page_state.js";
+import { installTestHook } from "./test_hook.js";
 
 const $ = (id) => document.getElementById(id);
 const ui = {
@@ -41,14 +41,8 @@ const ui = {
   focusDescription: $("focus-description"),
 };
 
-const state = {
-  sex: "female",
-  units: "metric",
-  tapes: true,
-  values: {}, // model units (mm, kg), for every measurement the user has set
-  included: new Set(), // the ones sent to the estimator
-  focused: null,
-};
+const state = createUserState();
+const page = createPageStatus();
 
 const engine = new Engine();
 let viewer = null;
@@ -58,39 +52,13 @@ let lastShownSequence = 0;
 let dragFrame = 0;
 let crashesInARow = 0;
 
-const hook = {
-  state: "loading",
-  ready: null, // Promise<boolean>: true once the first body is shown, false on error
-  error: null, // { code, message } of the last failure shown
-  sex: null,
-  modelVertexCount: 0, // what the loaded model reports
-  measurementNames: [],
-  vertexCount: 0, // of the body on screen
-  triangleCount: 0,
-  firstBodyMs: null, // from navigation start to the first body on screen
-  marks: {}, // first-load milestones, ms from navigation start
-  timings: { linear: [], pca: [], full: [] }, // round trips in the page, ms
-  wasmTimings: { linear: [], pca: [], full: [] }, // the same estimates in the worker (timings.total)
-  estimates: 0, // bodies shown
-  result: null, // the last body's { stages, requested, achieved, predicted, warnings }
-  get pending() {
-    return engine.pending;
-  },
-  get restarts() {
-    return engine.restarts; // crashes the current worker was restarted after
-  },
-  get rendering() {
-    return viewer?.rendering ?? null; // software or GPU, shadow kind, frames drawn
-  },
-  restartsCompleted: 0, // restarts that finished (the models loaded again)
-  measurementInfo: () => model?.measurements.map((m) => ({ ...m })) ?? [],
-  units: () => state.units,
-  included: () => [...state.included],
-  // Crashes the worker's module with the current body's estimate right behind it (same task, so
-  // it reaches the dying module): the path a real trap during an estimate takes.
-  crashWorkerForTesting: () => engine.crashForTesting() && (run("full"), true),
-};
-window.__bodyfit = hook;
+installTestHook(page, {
+  engine,
+  state,
+  viewer: () => viewer,
+  model: () => model,
+  runFull: () => run("full"),
+});
 
 const notices = new NoticePanel(
   {
@@ -99,7 +67,7 @@ const notices = new NoticePanel(
     retry: $("notice-retry"),
     close: $("notice-close"),
   },
-  (error) => (hook.error = error),
+  (error) => (page.error = error),
 );
 
 const editor = new MeasurementEditor(ui.editor, {
@@ -177,7 +145,7 @@ async function run(stages) {
   updateStatus(stages);
   // The first body's estimate shares the worker with the model load: it is counted in the
   // first-body time, not in the per-update medians.
-  const firstLoad = hook.state !== "ready";
+  const firstLoad = page.state !== "ready";
   let answer;
   try {
     answer = await engine.estimate(current, measurements, stages);
@@ -194,16 +162,12 @@ async function run(stages) {
     return;
   }
   lastShownSequence = answer.sequence;
-  for (const [timings, ms] of [
-    [hook.timings, answer.roundTripMs],
-    [hook.wasmTimings, answer.result.timings?.total],
-  ]) {
-    if (firstLoad) break;
-    timings[stages].push(ms);
-    if (timings[stages].length > kTimingWindow) timings[stages].shift();
+  if (!firstLoad) {
+    recordTiming(page.timings, stages, answer.roundTripMs);
+    recordTiming(page.wasmTimings, stages, answer.result.timings?.total);
   }
-  if (hook.error?.code === "WorkerCrashed" && stages === "full") notices.hide();
-  mark("result");
+  if (page.error?.code === "WorkerCrashed" && stages === "full") notices.hide();
+  mark(page, "result");
   showResult(answer.result);
   updateStatus();
 }
@@ -250,10 +214,10 @@ function showResult(result) {
   showTapes();
   editor.setResult(result);
   renderFitSummary(ui.fitSummary, ui.warnings, result, measurementOf);
-  hook.estimates++;
-  hook.vertexCount = result.positions.length / 3;
-  hook.triangleCount = result.indices.length / 3;
-  hook.result = {
+  page.estimates++;
+  page.vertexCount = result.positions.length / 3;
+  page.triangleCount = result.indices.length / 3;
+  page.result = {
     stages: result.stages,
     requested: result.requested,
     achieved: result.achieved,
@@ -271,20 +235,20 @@ function showTapes() {
 // ---- status and errors ----------------------------------------------------------------------
 
 function updateStatus(running) {
-  if (hook.state === "error") return;
+  if (page.state === "error") return;
   ui.status.textContent = statusText({
     running,
     pending: engine.pending,
     sex: model ? state.sex : null,
-    timings: hook.timings,
-    firstBodyMs: hook.firstBodyMs,
+    timings: page.timings,
+    firstBodyMs: page.firstBodyMs,
     vertices: lastResult ? lastResult.positions.length / 3 : null,
   });
   document.body.dataset.busy = String(engine.pending > 0);
 }
 
 function setState(value) {
-  hook.state = value;
+  page.state = value;
   document.body.dataset.state = value;
   ui.error.hidden = value !== "error";
   ui.retry.disabled = value === "loading";
@@ -294,7 +258,7 @@ function showError(err) {
   const code = errorCode(err);
   const message = err?.message ?? String(err);
   console.error("bodyfit:", err);
-  hook.error = { code, message };
+  page.error = { code, message };
   ui.errorMessage.textContent =
     code === "WorkerCrashed" || !kErrorText[code]
       ? "The body engine failed to start."
@@ -353,7 +317,7 @@ function applyMeasurements(values, source) {
 
 /** Switches the body model; kept values outside the new model's range are clamped into it. */
 async function switchSex(sex) {
-  if (sex === hook.sex && model) return;
+  if (sex === page.sex && model) return;
   state.sex = sex;
   ui.status.textContent = `Loading the ${sex} model…`;
   let next;
@@ -361,7 +325,7 @@ async function switchSex(sex) {
     next = await engine.model(sex);
   } catch (err) {
     if (state.sex !== sex) return;
-    state.sex = hook.sex; // the body on screen is still the other model's
+    state.sex = page.sex; // the body on screen is still the other model's
     renderEditor();
     updateStatus();
     notices.show(err, () => switchSex(sex));
@@ -384,9 +348,9 @@ async function switchSex(sex) {
 
 function useModel(next) {
   model = next;
-  hook.sex = state.sex;
-  hook.modelVertexCount = model.vertexCount;
-  hook.measurementNames = [...model.measurementNames];
+  page.sex = state.sex;
+  page.modelVertexCount = model.vertexCount;
+  page.measurementNames = [...model.measurementNames];
   lastShownSequence = engine.sequence; // answers for the previous model are stale
   editor.setModel(model.measurements);
 }
@@ -404,15 +368,10 @@ async function createViewer() {
   }
 }
 
-// Milestones of the first load, ms from navigation start (the status line shows the last one).
-function mark(name) {
-  hook.marks[name] ??= Math.round(performance.now());
-}
-
 async function load() {
-  mark("script");
+  mark(page, "script");
   setState("loading");
-  hook.error = null;
+  page.error = null;
   ui.status.textContent = "Loading…";
   const link = decodeState(location.hash);
   if (link?.sex) state.sex = link.sex;
@@ -420,18 +379,18 @@ async function load() {
   if (link?.tapes !== undefined) state.tapes = link.tapes;
   const loadingModel = engine.model(state.sex); // the worker downloads it beside its wasm
   engine.start().then(
-    () => mark("worker"),
+    () => mark(page, "worker"),
     () => {},
   );
   loadingModel.then(
-    () => mark("modelArrived"), // in the page; "model" below also waits for the viewer
+    () => mark(page, "modelArrived"), // in the page; "model" below also waits for the viewer
     () => {},
   );
   viewer ??= await createViewer();
-  mark("viewer");
+  mark(page, "viewer");
   viewer.warmUp(); // the worker loads the model meanwhile, without this thread
   useModel(await loadingModel);
-  mark("model");
+  mark(page, "model");
   if (!(link?.measurements && applyMeasurements(link.measurements, "link"))) {
     applyPreset(kDefaultPreset);
   }
@@ -441,13 +400,13 @@ async function load() {
   // The linear estimate is on screen within milliseconds; the full one settles it right after.
   await run("linear");
   if (!lastResult) throw new Error("the first estimate failed");
-  mark("shown");
+  mark(page, "shown");
   // On screen: the frame that draws it has been composited once the frame after it starts (the
   // GPU work of a render() call runs after it returns; SwiftShader takes long for a first frame).
   await nextFrame();
   await nextFrame();
-  mark("painted");
-  hook.firstBodyMs ??= performance.now();
+  mark(page, "painted");
+  page.firstBodyMs ??= performance.now();
   setState("ready");
   await run("full");
 }
@@ -457,7 +416,7 @@ function nextFrame() {
 }
 
 function start() {
-  hook.ready = load().then(
+  page.ready = load().then(
     () => true,
     (err) => {
       showError(err);
@@ -571,7 +530,7 @@ function wireControls() {
     commit();
   });
   engine.onRestart = () => {
-    hook.restartsCompleted++;
+    page.restartsCompleted++;
     updateStatus();
   };
 }

@@ -1,6 +1,6 @@
 # Independent references: for the girth geometry, CGAL's Polygon_mesh_slicer and convex_hull_2
 # against cutLoops and convexHull, and against the girths Measurer reports for
-# data/measurements.json, on many bodies (docs/toolchain.md §6); for the surface paths of the geodesic
+# data/measurements.json, on many bodies (toolchain.md §6); for the surface paths of the geodesic
 # measurements, CGAL's exact Surface_mesh_shortest_path. Test-only: CGAL (header-only, with GMP
 # and MPFR) is never linked into the core, the tools or the wasm build. One translation unit per
 # reference, since each takes ~20 s to compile.

@@ -1,9 +1,9 @@
 // Argument checks shared by the main-thread API and the worker client: shapes (types) fail here
 // as TypeError / RangeError before anything crosses into wasm or a worker; values (names,
-// ranges) are the core's to judge and come back as BodyfitError.
+// ranges) are the core's to judge and come back as BodyfitError. Also the one test for node.
 import { BodyfitError } from "./errors.js";
 
-const isNode = typeof process !== "undefined" && !!process.versions?.node;
+export const isNode = typeof process !== "undefined" && !!process.versions?.node;
 const OPTION_NAMES = ["stages", "explain", "timeBudgetMs"];
 
 function describe(value) {

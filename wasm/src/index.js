@@ -1,10 +1,10 @@
 // The public entry of the bodyfit package: the same import works in browsers, Web Workers and
-// Node >= 20. The wasm module is built for web and worker environments (docs/toolchain.md §2, quirk 2); under
-// node the loader reads the .wasm itself and hands it over as wasmBinary. This file is the
+// Node >= 20. The wasm module is built for web and worker environments (docs/toolchain.md §2);
+// under node the loader reads the .wasm itself and hands it over as wasmBinary. This file is the
 // friendly layer over the raw embind names (manifold's bindings.js idiom): argument checks,
 // BodyfitError, plain result objects; the types and their documentation are in ../index.d.ts.
 import createBodyfitModule from "../dist/bodyfit_core.mjs";
-import { asBytes, checkMeasurements, checkOptions, readSource } from "./args.js";
+import { asBytes, checkMeasurements, checkOptions, isNode, readSource } from "./args.js";
 import {
   BodyfitError,
   ERROR_CODES,
@@ -16,7 +16,6 @@ import {
 export { BodyfitError, ERROR_CODES, SupersededError, WorkerCrashedError };
 export { createBodyfitWorker } from "./worker_client.js";
 
-const isNode = typeof process !== "undefined" && !!process.versions?.node;
 let defaultInstance = null;
 
 // Frees the wasm side of a model that was garbage-collected without dispose().

@@ -8,10 +8,8 @@
 //      starts, every live model is loaded again from the bytes kept here, and queued estimates go
 //      on.
 //   3. Argument shapes are checked here, before posting (TypeError as on the main thread).
-import { asBytes, checkMeasurements, checkOptions, resolveLocation } from "./args.js";
+import { asBytes, checkMeasurements, checkOptions, isNode, resolveLocation } from "./args.js";
 import { BodyfitError, SupersededError, WorkerCrashedError, errorFromData } from "./errors.js";
-
-const isNode = typeof process !== "undefined" && !!process.versions?.node;
 
 /** A node:worker_threads Worker behind the DOM Worker interface the client uses. */
 async function nodeWorker(url) {
