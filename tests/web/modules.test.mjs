@@ -1,5 +1,6 @@
 // The page's DOM-free modules under node, without a browser: unit conversion and parsing, the URL
-// fragment format, allowance classes, ranges, presets, and the measurements file format.
+// fragment format, allowance classes, ranges, presets, the measurements file format, and the page
+// state with its test hook.
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import {
@@ -21,6 +22,8 @@ import {
 } from "../../web/measurements.js";
 import { kPresets, presetValues } from "../../web/presets.js";
 import { parseMeasurementsJson, kMeasurementsFormat } from "../../web/measurements_file.js";
+import { createPageStatus, createUserState, recordTiming, mark } from "../../web/page_state.js";
+import { installTestHook } from "../../web/test_hook.js";
 
 const girth = { name: "waist_circumference", kind: "girth" };
 const mass = { name: "body_mass", kind: "volume" };
@@ -143,4 +146,45 @@ test("measurements file: ours, or a plain name → value object; anything else i
   ]) {
     assert.throws(() => parseMeasurementsJson(bad), Error, bad);
   }
+});
+
+test("page state: a window of round-trip times, first-load marks kept once", () => {
+  const status = createPageStatus();
+  for (let i = 0; i < 60; i++) recordTiming(status.timings, "full", i);
+  assert.equal(status.timings.full.length, 50);
+  assert.equal(status.timings.full[0], 10, "the oldest are dropped");
+  mark(status, "shown");
+  const first = status.marks.shown;
+  mark(status, "shown");
+  assert.equal(status.marks.shown, first);
+  assert.equal(createUserState().sex, "female");
+});
+
+test("test hook: a live, read-only view of the page status", () => {
+  globalThis.window ??= {};
+  const status = createPageStatus();
+  const state = createUserState();
+  state.included.add("stature");
+  const engine = { pending: 2, restarts: 0, crashForTesting: () => true };
+  let reruns = 0;
+  const hook = installTestHook(status, {
+    engine,
+    state,
+    viewer: () => null,
+    model: () => ({ measurements: [{ name: "stature" }] }),
+    runFull: () => reruns++,
+  });
+  assert.equal(window.__bodyfit, hook);
+  assert.equal(hook.state, "loading");
+  status.state = "ready";
+  status.estimates = 3;
+  assert.equal(hook.state, "ready");
+  assert.equal(hook.estimates, 3);
+  assert.equal(hook.pending, 2);
+  assert.equal(hook.rendering, null);
+  assert.deepEqual(hook.included(), ["stature"]);
+  assert.deepEqual(hook.measurementInfo(), [{ name: "stature" }]);
+  assert.throws(() => (hook.state = "error"), TypeError);
+  assert.equal(hook.crashWorkerForTesting(), true);
+  assert.equal(reruns, 1);
 });
