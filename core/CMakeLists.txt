@@ -29,3 +29,4 @@ add_library(bodyfit_core STATIC
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_core PRIVATE -Wall -Wextra -Wpedantic)
+bodyfit_sanitize(bodyfit_core)

@@ -1,8 +1,15 @@
 include(GoogleTest)
 
+# The body-basis fixture, compiled once for every executable that loads the basis (these tests,
+# the CGAL reference tests, the benchmarks).
+add_library(bodyfit_basis_fixture OBJECT core/basis_fixture.cpp)
+target_link_libraries(bodyfit_basis_fixture PUBLIC bodyfit_tools GTest::gtest)
+target_include_directories(bodyfit_basis_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(bodyfit_basis_fixture PRIVATE BODYFIT_BASIS_PATH="${BODYFIT_BASIS}")
+bodyfit_sanitize(bodyfit_basis_fixture)
+
 add_executable(bodyfit_tests
   core/test_meshes.cpp
-  core/basis_fixture.cpp
   core/cli_run.cpp
   core/status_test.cpp
   core/mesh_test.cpp
@@ -27,7 +34,8 @@ add_executable(bodyfit_tests
   core/untangle_test.cpp
   core/eval_test.cpp
 )
-target_link_libraries(bodyfit_tests PRIVATE bodyfit_tools GTest::gtest_main)
+target_link_libraries(bodyfit_tests PRIVATE bodyfit_basis_fixture bodyfit_tools GTest::gtest_main)
+bodyfit_sanitize(bodyfit_tests)
 # Tests may reach private core headers (geometry/plane_cut.h ...) to test them directly.
 target_include_directories(bodyfit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/core/src)
 target_compile_definitions(bodyfit_tests PRIVATE

@@ -22,6 +22,9 @@ add_library(bodyfit_tools STATIC
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bodyfit_tools PUBLIC bodyfit_core nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_tools PRIVATE -Wall -Wextra)
+if(BODYFIT_SANITIZE)
+  target_compile_options(bodyfit_tools PRIVATE -g0)  # not instrumented here (../CMakeLists.txt)
+endif()
 target_compile_definitions(bodyfit_tools PRIVATE BODYFIT_VERSION="${PROJECT_VERSION}")
 
 add_executable(bodyfit cli/main.cpp)

@@ -7,9 +7,9 @@
 add_executable(bodyfit_cgal_tests
   cgal_girth_test.cpp
   cgal_geodesic_test.cpp
-  ../core/basis_fixture.cpp
 )
-target_link_libraries(bodyfit_cgal_tests PRIVATE bodyfit_tools CGAL::CGAL gmp mpfr GTest::gtest_main)
+target_link_libraries(bodyfit_cgal_tests PRIVATE bodyfit_basis_fixture bodyfit_tools CGAL::CGAL gmp
+                      mpfr GTest::gtest_main)
 target_include_directories(bodyfit_cgal_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_SOURCE_DIR}/core/src)
 target_compile_definitions(bodyfit_cgal_tests PRIVATE
