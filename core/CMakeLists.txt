@@ -1,4 +1,4 @@
-# The core: std, Eigen and header-only numerics only; no file system, no iostream (DESIGN.md).
+# The core: std, Eigen and header-only numerics; no file system, no iostream (docs/design.md §2).
 add_library(bodyfit_core STATIC
   src/status.cpp
   src/geometry/mesh.cpp
@@ -29,6 +29,7 @@ add_library(bodyfit_core STATIC
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_core PRIVATE -Wall -Wextra -Wpedantic)
+bodyfit_sanitize(bodyfit_core)
 
 # Size recommendation: the sizing model, size charts and the recommendation. It needs neither the
 # mesh model nor the measurer, so a sizing-only build links just this and the status type.
@@ -42,3 +43,4 @@ add_library(bodyfit_sizing STATIC
 target_include_directories(bodyfit_sizing PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_sizing PUBLIC bodyfit_core)
 target_compile_options(bodyfit_sizing PRIVATE -Wall -Wextra -Wpedantic)
+bodyfit_sanitize(bodyfit_sizing)

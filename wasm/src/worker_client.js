@@ -20,12 +20,11 @@ import {
   describe,
   isJsonSource,
   isJsonText,
+  isNode,
   jsonText,
   resolveLocation,
 } from "./args.js";
 import { BodyfitError, SupersededError, WorkerCrashedError, errorFromData } from "./errors.js";
-
-const isNode = typeof process !== "undefined" && !!process.versions?.node;
 
 function deepFreeze(value) {
   if (value && typeof value === "object") {
