@@ -3,6 +3,15 @@
 // ranges) are the core's to judge and come back as BodyfitError. Also the one test for node.
 import { BodyfitError } from "./errors.js";
 
+/** Freezes a parsed JSON value and everything in it (results handed to callers are read-only). */
+export function deepFreeze(value) {
+  if (value && typeof value === "object") {
+    for (const v of Object.values(value)) deepFreeze(v);
+    Object.freeze(value);
+  }
+  return value;
+}
+
 export const isNode = typeof process !== "undefined" && !!process.versions?.node;
 const OPTION_NAMES = ["stages", "explain", "timeBudgetMs"];
 

@@ -5,6 +5,7 @@
 // wasm; data errors come back from the core as BodyfitError (ModelFormat for a bad sizing file,
 // SizeChart for a bad chart, InvalidArgument / MeasurementOutOfRange for bad measurements).
 import {
+  deepFreeze,
   checkMeasurements,
   checkRecommendOptions,
   chartText,
@@ -24,14 +25,6 @@ const unreleased =
 
 // chart → its live _SizeChart handle (null once disposed): Sizing.recommend reads it here.
 const chartHandles = new WeakMap();
-
-function deepFreeze(value) {
-  if (value && typeof value === "object") {
-    for (const v of Object.values(value)) deepFreeze(v);
-    Object.freeze(value);
-  }
-  return value;
-}
 
 /** A handle's `info`, or its delete() and the error: a handle never leaks half-built. */
 function adopt(handle, build) {

@@ -12,6 +12,7 @@
 // latest wins per sizing model, in the same one-at-a-time queue as estimates, and a restart loads
 // every live sizing model (from its bodyfit-sizing/1 text, kept here) and chart again.
 import {
+  deepFreeze,
   asBytes,
   chartText,
   checkMeasurements,
@@ -25,14 +26,6 @@ import {
   resolveLocation,
 } from "./args.js";
 import { BodyfitError, SupersededError, WorkerCrashedError, errorFromData } from "./errors.js";
-
-function deepFreeze(value) {
-  if (value && typeof value === "object") {
-    for (const v of Object.values(value)) deepFreeze(v);
-    Object.freeze(value);
-  }
-  return value;
-}
 
 /** A node:worker_threads Worker behind the DOM Worker interface the client uses. */
 async function nodeWorker(url) {
