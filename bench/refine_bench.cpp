@@ -1,6 +1,6 @@
 // Stage 2 (bodyfit/refine.h) on the 13,380-vertex default body: the one-off factorisation of the
-// prior, refinement with 3 and with all 24 measurements (goal: ≤ 25 ms natively for 24), and the
-// paper's L-BFGS formulation for comparison. Run with --benchmark_repetitions=N for medians.
+// prior, refinement with 3 and with all 24 measurements (goal: ≤ 25 ms natively for 24). Run with
+// --benchmark_repetitions=N for medians.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -93,16 +93,6 @@ void BM_Refine24FreshJacobian(benchmark::State& state) {
   refineWith(state, setup().all, o);
 }
 BENCHMARK(BM_Refine24FreshJacobian)->Unit(benchmark::kMillisecond);
-
-// The paper's E = (1 − λ)E_m + λE_s by L-BFGS, λ = 0.1, up to 3 × 1000 iterations.
-void BM_RefinePaperLbfgs3(benchmark::State& state) {
-  RefineOptions o;
-  o.method = RefineMethod::kPaperLbfgs;
-  o.lambda = 0.1;
-  o.maxOuterIterations = 3;
-  refineWith(state, setup().three, o);
-}
-BENCHMARK(BM_RefinePaperLbfgs3)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace bodyfit

@@ -1,6 +1,5 @@
 // Stage 2 (bodyfit/refine.h) on MakeHuman bodies: fidelity after re-measuring, smoothness and
-// locality of the change, free measurements staying free, impossible requests, early stops, and
-// the paper's L-BFGS formulation.
+// locality of the change, free measurements staying free, impossible requests and early stops.
 #include "bodyfit/refine.h"
 
 #include <gtest/gtest.h>
@@ -427,32 +426,8 @@ TEST(Refine, RecutGirthDerivativeMatchesFiniteDifferences) {
   }
 }
 
-TEST(Refine, PaperLbfgsReducesTheError) {
-  const Mesh& body = bodies()[0];
-  const auto targets = waistHipCase(body);
-  RefineOptions o;
-  o.method = RefineMethod::kPaperLbfgs;
-  o.lambda = 0.1;
-  o.maxOuterIterations = 2;
-  o.lbfgsIterations = 200;
-  auto r = refiner().refine(body, targets, o);
-  ASSERT_TRUE(r.isOk()) << r.status().toString();
-  const Refinement& out = r.value();
-  print("paper l=0.1", out);
-  EXPECT_TRUE(finiteMesh(out.mesh));
-  EXPECT_EQ(out.iterations, 2);
-  ASSERT_EQ(out.worstErrorHistory.size(), 3u);
-  // 60 mm asked of the waist: well under half of it is left (STAGE2.md: this formulation needs
-  // thousands of iterations for 1 mm, so no more is asked here).
-  EXPECT_LT(out.worstErrorHistory.back(), 0.4 * out.worstErrorHistory.front());
-  for (const RefinedMeasurement& m : out.requested)
-    EXPECT_LT(std::abs(m.error), std::abs(m.target - m.start) + 0.5) << m.name;
-  EXPECT_NEAR(out.values[index("stature")], valuesOf(body)[index("stature")], 1.0);
-}
-
 // docs/stage2.md's trade-off table, regenerated with
 //   bodyfit_tests --gtest_also_run_disabled_tests --gtest_filter='RefineReport.*'
-// (a minute or two: the paper's formulation takes seconds per body).
 struct Row {
   std::string name;
   double meanErr = 0, maxErr = 0, maxKg = 0, meanDisp = 0, maxDisp = 0, lap = 0, edge = 0;
@@ -521,21 +496,6 @@ TEST(RefineReport, DISABLED_TradeoffTable) {
   planes.linearisePlanes = true;
   variants.push_back({"GN, re-cut derivative (linearisePlanes)", planes, &refiner()});
   variants.push_back({"GN, μ = 1e-2 (STAGE2.md)", RefineOptions(), &spec});
-  for (double lambda : {0.5, 0.1, 0.01}) {
-    RefineOptions o;
-    o.method = RefineMethod::kPaperLbfgs;
-    o.lambda = lambda;
-    o.maxOuterIterations = 3;
-    char name[64];
-    std::snprintf(name, sizeof name, "paper L-BFGS, λ = %g", lambda);
-    variants.push_back({name, o, &refiner()});
-  }
-  RefineOptions normalised;
-  normalised.method = RefineMethod::kPaperLbfgs;
-  normalised.lambda = 1e-7;
-  normalised.normalizeSegments = true;
-  normalised.maxOuterIterations = 3;
-  variants.push_back({"paper L-BFGS, l_t⁴-normalised, λ = 1e-7", normalised, &refiner()});
 
   for (int c = 0; c < 2; ++c) {
     std::printf("\n%s, default body + 5 random bodies\n\n",
@@ -547,8 +507,6 @@ TEST(RefineReport, DISABLED_TradeoffTable) {
         c == 1 ? " max mass err kg |" : "");
     std::printf("|---|---|---|%s---|---|---|---|---|---|---|\n", c == 1 ? "---|" : "");
     for (const Variant& v : variants) {
-      if (c == 1 && v.options.method == RefineMethod::kPaperLbfgs && v.options.lambda > 0.2)
-        continue;  // seconds per body, and far off already on the small case
       Row row;
       row.name = v.name;
       for (std::size_t b = 0; b < bodies().size(); ++b) {

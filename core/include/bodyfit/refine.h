@@ -2,14 +2,11 @@
 // measurements, going beyond the space the shape model spans, with a smoothness prior on the
 // displacement from the start mesh.
 //
-// Two solvers (../shared/docs/STAGE2.md, docs/stage2.md):
-//   kConstrainedGaussNewton (default)  minimum-energy displacement Δ = X − X_start in the metric
-//       A = 4L + 2μI + 2βLᵀL (L the uniform graph Laplacian), with the requested measurements as
-//       (slightly damped) constraints, solved by Gauss–Newton / SQP steps. A is factored once per
-//       topology, in Refiner::create.
-//   kPaperLbfgs  the paper's E = (1 − λ)E_m + λE_s (squared-length segment energy plus the
-//       membrane energy of Δ) minimised by L-BFGS over all 3V coordinates; kept for comparison.
-// Both re-cut the girth planes and rebuild the hulls between outer iterations.
+// The solver (../shared/docs/STAGE2.md, docs/stage2.md): the minimum-energy displacement
+// Δ = X − X_start in the metric A = 4L + 2μI + 2βLᵀL (L the uniform graph Laplacian), with the
+// requested measurements as (slightly damped) constraints, solved by Gauss–Newton / SQP steps. A
+// is factored once per topology, in Refiner::create. The girth planes are re-cut and the hulls
+// rebuilt between outer iterations.
 //
 // Units: millimetres; body_mass in kilograms.
 #pragma once
@@ -45,8 +42,6 @@ struct RefinerOptions {
   double floorBandMm = 5;
 };
 
-enum class RefineMethod { kConstrainedGaussNewton, kPaperLbfgs };
-
 // One requested measurement: an index into the Measurer's definitions and the value wanted (mm,
 // kg for body_mass).
 struct RefineTarget {
@@ -55,7 +50,6 @@ struct RefineTarget {
 };
 
 struct RefineOptions {
-  RefineMethod method = RefineMethod::kConstrainedGaussNewton;
   // Outer iterations: each one re-measures (re-cuts the girths) and takes a step. The run stops
   // as soon as every requested measurement is within its tolerance, so the cap only costs time
   // on hard requests (docs/stage2.md: 3 leaves 20 of 60 test cases short of 0.5 mm, 8 leaves 4).
@@ -68,7 +62,6 @@ struct RefineOptions {
   double timeBudgetMs = 0;
   std::function<bool()> cancel;
 
-  // --- Constrained Gauss–Newton ---
   // GN steps per outer iteration on the frozen cut (1 or 2). The second reuses the first's
   // factorised constraint block; more than one is rarely worth it (STAGE2.md: re-cut instead).
   int innerSteps = 1;
@@ -97,13 +90,6 @@ struct RefineOptions {
   // merit so far (non-monotone; 1 is a plain monotone line search). The best iterate is what is
   // returned.
   double meritIncrease = 10;
-
-  // --- The paper's L-BFGS formulation ---
-  double lambda = 0.1;             // E = (1 − λ)E_m + λE_s
-  bool normalizeSegments = false;  // divide each segment term by l_t⁴ (relative error)
-  int lbfgsIterations = 1000;      // per outer iteration
-  // body_mass enters E_m as one "segment" of length massScaleMmPerKg × mass.
-  double massScaleMmPerKg = 10;
 };
 
 // One requested measurement after refinement.

@@ -347,8 +347,7 @@ Eigen::VectorXd residuals(const std::vector<Request>& requests, const std::vecto
 
 // Whether a fresh linearisation needs the engine's explain output (the hulls of the girths).
 bool wantsExplain(const std::vector<Request>& requests, const RefineOptions& options) {
-  if (options.method != RefineMethod::kConstrainedGaussNewton || !options.linearisePlanes)
-    return false;
+  if (!options.linearisePlanes) return false;
   for (const Request& r : requests)
     if (r.kind == MeasurementKind::kGirth) return true;
   return false;
@@ -705,11 +704,10 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
       !finitePositive(options.toleranceKg) || !(options.timeBudgetMs >= 0) ||
       options.innerSteps < 1 || options.innerSteps > 2 || options.backtracking < 0 ||
       !std::isfinite(options.damping) || options.damping < 0 ||
-      !finitePositive(options.maxDisplacementMm) || !(options.lambda >= 0 && options.lambda <= 1) ||
-      options.lbfgsIterations < 1 || !finitePositive(options.massScaleMmPerKg))
+      !finitePositive(options.maxDisplacementMm))
     return Status(ErrorCode::kInvalidArgument,
                   "refine options out of range (iterations >= 0, tolerances and the displacement "
-                  "cap > 0, innerSteps 1 or 2, damping >= 0, lambda in [0, 1])");
+                  "cap > 0, innerSteps 1 or 2, damping >= 0)");
   std::vector<Request> requests;
   std::set<int> seen;
   for (const RefineTarget& t : targets) {
@@ -735,18 +733,15 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
                   "start body has " + std::to_string(start.vertexCount()) +
                       " vertices; the refiner's template has " + std::to_string(f.n));
 
-  const bool gn = options.method == RefineMethod::kConstrainedGaussNewton;
   refine_detail::Timed timed;
   BODYFIT_ASSIGN_OR_RETURN(std::vector<MeasurementResult> startMeasured,
-                           timed.measure(f.measurer, start, gn && !requests.empty(),
+                           timed.measure(f.measurer, start, !requests.empty(),
                                          refine_detail::wantsExplain(requests, options)));
   std::vector<double> startValues(startMeasured.size());
   for (std::size_t i = 0; i < startMeasured.size(); ++i) startValues[i] = startMeasured[i].value;
 
-  SolverOutput solved = gn ? refine_detail::refineGaussNewton(f, start, std::move(startMeasured),
-                                                              requests, options, clock)
-                           : refine_detail::refinePaperLbfgs(f, start, std::move(startMeasured),
-                                                             requests, options, clock);
+  SolverOutput solved = refine_detail::refineGaussNewton(f, start, std::move(startMeasured),
+                                                         requests, options, clock);
 
   Refinement out;
   out.mesh = std::move(solved.mesh);

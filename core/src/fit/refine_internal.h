@@ -1,5 +1,5 @@
-// Shared between the two stage-2 solvers (refine.cpp: constrained Gauss–Newton and the common
-// driver; refine_lbfgs.cpp: the paper's L-BFGS formulation). Private to the core.
+// Shared between the stage-2 driver and solver (refine.cpp) and the girth geometry
+// (refine_girth.cpp). Private to the core.
 #pragma once
 
 #include <chrono>
@@ -101,9 +101,9 @@ bool addPlaneMotion(const MeasurementSet& set, const MeasurementDefinition& m, c
 double planeFollowingPerimeter(const MeasurementSet& set, const MeasurementDefinition& m,
                                const Mesh& body, const std::vector<geometry::CutPoint>& hull);
 
-// The solvers. `start` is checked and `startMeasured` holds its measurements (with gradients for
-// Gauss–Newton). Each returns the final mesh with its values re-measured by the same engine and
-// leaves the bookkeeping (per-measurement report, statistics) to the driver.
+// The solver. `start` is checked and `startMeasured` holds its measurements with gradients. It
+// returns the final mesh with its values re-measured by the same engine and leaves the
+// bookkeeping (per-measurement report, statistics) to the driver.
 struct SolverOutput {
   Mesh mesh;
   std::vector<double> values;
@@ -113,7 +113,7 @@ struct SolverOutput {
   std::vector<double> history;
   double measureMs = 0;
 };
-// The outer loop's stop tests, the same for both solvers: appends the worst error to out.history
+// The outer loop's stop tests: appends the worst error to out.history
 // and returns true, with out.stop set, when every request is met, after maxOuterIterations
 // iterations, or when the time budget is spent or the caller cancelled.
 bool outerLoopDone(int iteration, const std::vector<Request>& requests,
@@ -123,10 +123,6 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
                                std::vector<MeasurementResult> startMeasured,
                                const std::vector<Request>& requests, const RefineOptions& options,
                                const Clock& clock);
-SolverOutput refinePaperLbfgs(const Refiner::Impl& impl, const Mesh& start,
-                              std::vector<MeasurementResult> startMeasured,
-                              const std::vector<Request>& requests, const RefineOptions& options,
-                              const Clock& clock);
 
 }  // namespace refine_detail
 }  // namespace bodyfit
