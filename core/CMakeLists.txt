@@ -20,7 +20,6 @@ add_library(bodyfit_core STATIC
   src/model/train.cpp
   src/model/conditional.cpp
   src/fit/refine.cpp
-  src/fit/refine_girth.cpp
   src/fit/untangle.cpp
   src/fit/estimate.cpp
   src/fit/stage1.cpp

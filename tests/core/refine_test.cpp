@@ -11,7 +11,6 @@
 
 #include "bodyfit/halfedge.h"
 #include "core/basis_fixture.h"
-#include "fit/refine_internal.h"
 #include "io/file_io.h"
 
 namespace bodyfit {
@@ -361,68 +360,15 @@ TEST(Refine, CancelAndTimeBudgetStopEarly) {
 TEST(Refine, InnerStepsAndFreshJacobiansAlsoConverge) {
   const Mesh& body = bodies()[0];
   const auto targets = waistHipCase(body);
-  for (int variant = 0; variant < 3; ++variant) {
+  for (int variant = 0; variant < 2; ++variant) {
     RefineOptions o;
     o.innerSteps = variant == 0 ? 2 : 1;
     o.reuseJacobian = variant != 1;
-    o.linearisePlanes = variant == 2;
     auto r = refiner().refine(body, targets, o);
     ASSERT_TRUE(r.isOk());
     print("variant " + std::to_string(variant), r.value());
     EXPECT_TRUE(r.value().converged) << variant;
     expectFidelity(r.value(), targets, "variant " + std::to_string(variant));
-  }
-}
-
-// The re-cut girth's derivative (refine_girth.cpp) against central differences of the function
-// it differentiates: the hull's edges cut by the plane the landmarks place, membership frozen.
-TEST(Refine, RecutGirthDerivativeMatchesFiniteDifferences) {
-  const MeasurementSet& set = measurer().definitions();
-  for (std::size_t b : {0u, 5u}) {
-    const Mesh& body = bodies()[b];
-    auto measured = measurer().measureDetailed(body, true, true);
-    ASSERT_TRUE(measured.isOk());
-    auto topology = HalfedgeMesh::build(body);
-    ASSERT_TRUE(topology.isOk());
-    std::mt19937 rng(3);
-    std::normal_distribution<double> normal;
-    for (std::size_t i = 0; i < set.measurements.size(); ++i) {
-      const MeasurementDefinition& m = set.measurements[i];
-      if (m.kind != MeasurementKind::kGirth) continue;
-      const auto hull =
-          refine_detail::hullCutPoints(topology.value(), body, measured.value()[i].explain);
-      EXPECT_NEAR(refine_detail::planeFollowingPerimeter(set, m, body, hull),
-                  measured.value()[i].value, 1e-6)
-          << m.name;
-      SparseGradient g = measured.value()[i].gradient;
-      ASSERT_TRUE(refine_detail::addPlaneMotion(set, m, body, hull, g)) << m.name;
-      std::vector<Eigen::Vector3d> dir(body.vertexCount());
-      for (auto& d : dir) d = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
-      double analytic = 0;
-      for (std::size_t q = 0; q < g.vertices.size(); ++q)
-        analytic += g.d[q].dot(dir[g.vertices[q]]);
-      // Positions are float: a step of 0.02 mm is well above their rounding, and small enough
-      // for the curvature of random per-vertex moves.
-      // Where a cut edge lies nearly in the plane (α's denominator small) the function curves
-      // sharply and 0.02 mm is too coarse: then the difference at a quarter of the step must
-      // agree instead (chest_circumference on body 5 of the basis with head sliders: 3.17 at
-      // 0.02 mm against 1.02 analytic).
-      auto centralDifference = [&](double h) {
-        Mesh plus = body, minus = body;
-        for (std::size_t v = 0; v < body.vertexCount(); ++v) {
-          plus.setVertex(v, body.vertex(v) + h * dir[v]);
-          minus.setVertex(v, body.vertex(v) - h * dir[v]);
-        }
-        return (refine_detail::planeFollowingPerimeter(set, m, plus, hull) -
-                refine_detail::planeFollowingPerimeter(set, m, minus, hull)) /
-               (2 * h);
-      };
-      const double fd = centralDifference(0.02);
-      const bool coarseAgrees = std::abs(analytic - fd) <= 0.03 * std::abs(fd) + 0.02;
-      const double fine = coarseAgrees ? fd : centralDifference(0.005);
-      EXPECT_NEAR(analytic, fine, 0.03 * std::abs(fine) + 0.02)
-          << m.name << " on body " << b << " (0.02 mm step: " << fd << ")";
-    }
   }
 }
 
@@ -492,9 +438,6 @@ TEST(RefineReport, DISABLED_TradeoffTable) {
   RefineOptions fresh;
   fresh.reuseJacobian = false;
   variants.push_back({"GN, relinearised every iteration", fresh, &refiner()});
-  RefineOptions planes;
-  planes.linearisePlanes = true;
-  variants.push_back({"GN, re-cut derivative (linearisePlanes)", planes, &refiner()});
   variants.push_back({"GN, μ = 1e-2 (STAGE2.md)", RefineOptions(), &spec});
 
   for (int c = 0; c < 2; ++c) {

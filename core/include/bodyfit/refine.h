@@ -70,12 +70,6 @@ struct RefineOptions {
   // re-measured on a re-cut mesh every time, so the fixed point is the same; each later iteration
   // costs one backward solve instead of m forward solves and one backward solve.
   bool reuseJacobian = true;
-  // Use the derivative of the re-cut girth (hull membership frozen; the cut points slide along
-  // their edges and the plane follows its landmarks) instead of the engine's frozen-cut gradient.
-  // Exact to first order, yet measured worse (docs/stage2.md): the least-energy step then moves
-  // landmarks and slides cut points where the body tapers instead of reshaping it. Off; kept for
-  // comparison.
-  bool linearisePlanes = false;
   // Levenberg–Marquardt damping ρ, relative to the diagonal of the constraint block:
   // (G + ρ·diag G) δz = b − G z. Keeps near-dependent or inconsistent requests finite; applied
   // to the change of multipliers, so it slows convergence slightly but leaves no bias.

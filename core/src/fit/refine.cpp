@@ -117,9 +117,9 @@ bool outerLoopDone(int iteration, const std::vector<Request>& requests,
 }
 
 Result<std::vector<MeasurementResult>> Timed::measure(const Measurer& m, const Mesh& body,
-                                                      bool gradients, bool explain) {
+                                                      bool gradients) {
   Clock clock;
-  auto r = m.measureDetailed(body, gradients, explain);
+  auto r = m.measureDetailed(body, gradients, false);
   measureMs += clock.ms();
   return r;
 }
@@ -308,24 +308,6 @@ class Linearisation {
   Eigen::MatrixXd G_;
 };
 
-// The constraint rows at `body`: the engine's gradients, plus the motion of each girth's plane
-// when asked (refine_girth.cpp; needs `measured` with explain).
-std::vector<SparseGradient> constraintRows(const Refiner::Impl& f, const Mesh& body,
-                                           const std::vector<Request>& requests,
-                                           const std::vector<MeasurementResult>& measured,
-                                           bool planes) {
-  const MeasurementSet& set = f.measurer.definitions();
-  std::vector<SparseGradient> rows;
-  rows.reserve(requests.size());
-  for (const Request& r : requests) {
-    rows.push_back(measured[r.index].gradient);
-    if (planes && r.kind == MeasurementKind::kGirth && !measured[r.index].explain.points.empty())
-      addPlaneMotion(set, set.measurements[r.index], body,
-                     hullCutPoints(f.topology, body, measured[r.index].explain), rows.back());
-  }
-  return rows;
-}
-
 // The factor that scales Δ so no vertex moves further than `cap` (1 when none does).
 double capScale(const std::vector<double>& delta, double cap) {
   double worst2 = 0;
@@ -344,14 +326,6 @@ Eigen::VectorXd residuals(const std::vector<Request>& requests, const std::vecto
 }
 
 }  // namespace
-
-// Whether a fresh linearisation needs the engine's explain output (the hulls of the girths).
-bool wantsExplain(const std::vector<Request>& requests, const RefineOptions& options) {
-  if (!options.linearisePlanes) return false;
-  for (const Request& r : requests)
-    if (r.kind == MeasurementKind::kGirth) return true;
-  return false;
-}
 
 SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
                                std::vector<MeasurementResult> startMeasured,
@@ -378,7 +352,6 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
   std::vector<double> bestValues = values;
   std::unique_ptr<Linearisation> lin;
   Eigen::VectorXd z = Eigen::VectorXd::Zero(requests.size());
-  const bool explain = wantsExplain(requests, options);
 
   auto meshOf = [&](const std::vector<double>& dd) {
     for (std::size_t i = 0; i < size; ++i) x[i] = x0[i] + dd[i];
@@ -394,7 +367,7 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
       // halvings) failed: then the first linearisation no longer describes the body.
       const bool fresh = !lin || !options.reuseJacobian || attempt > 0;
       if (fresh && !haveGradients) {
-        auto again = timed.measure(impl.measurer, current, true, explain);
+        auto again = timed.measure(impl.measurer, current, true);
         if (!again.isOk()) break;
         measured = std::move(again).value();
         haveGradients = true;
@@ -407,9 +380,9 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
         // the change of multipliers so the damping costs no bias at the fixed point.
         std::vector<double> measuredDelta = positionsOf(current);  // what the engine saw
         for (std::size_t i = 0; i < size; ++i) measuredDelta[i] -= x0[i];
-        lin = std::make_unique<Linearisation>(
-            impl, requests,
-            constraintRows(impl, current, requests, measured, options.linearisePlanes), work);
+        std::vector<SparseGradient> rows;
+        for (const Request& r : requests) rows.push_back(measured[r.index].gradient);
+        lin = std::make_unique<Linearisation>(impl, requests, std::move(rows), work);
         zNew = z + lin->solveBlock(
                        lin->apply(measuredDelta) + residuals(requests, values) - lin->block() * z,
                        options.damping);
@@ -437,7 +410,7 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
       // point, so it corrects the nonlinearity of the segment lengths, never the cut itself.
       for (int inner = 1; inner < options.innerSteps; ++inner) {
         const Mesh next = meshOf(deltaNew);
-        auto plain = timed.measure(impl.measurer, next, false, false);
+        auto plain = timed.measure(impl.measurer, next, false);
         if (!plain.isOk()) break;
         std::vector<double> frozen = valuesOf(plain.value());
         bool ok = true;
@@ -470,7 +443,7 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
         for (std::size_t i = 0; i < size; ++i)
           deltaTry[i] = delta[i] + fraction * (deltaNew[i] - delta[i]);
         Mesh next = meshOf(deltaTry);
-        auto remeasured = timed.measure(impl.measurer, next, gradients, gradients && explain);
+        auto remeasured = timed.measure(impl.measurer, next, gradients);
         if (!remeasured.isOk()) {
           failed = true;  // a plane missed the candidate: a shorter step may not
           continue;
@@ -537,7 +510,6 @@ Result<Refiner> Refiner::create(const Mesh& templateMesh, const Measurer& measur
   impl->options = options;
   impl->n = topology.vertexCount();
   impl->neighbours = topology.vertexNeighbours();
-  impl->topology = std::move(topology);
   const int n = static_cast<int>(impl->n);
   for (uint32_t i = 0; i < impl->n; ++i)
     for (uint32_t j : impl->neighbours[i])
@@ -735,8 +707,7 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
 
   refine_detail::Timed timed;
   BODYFIT_ASSIGN_OR_RETURN(std::vector<MeasurementResult> startMeasured,
-                           timed.measure(f.measurer, start, !requests.empty(),
-                                         refine_detail::wantsExplain(requests, options)));
+                           timed.measure(f.measurer, start, !requests.empty()));
   std::vector<double> startValues(startMeasured.size());
   for (std::size_t i = 0; i < startMeasured.size(); ++i) startValues[i] = startMeasured[i].value;
 
