@@ -20,6 +20,9 @@ add_library(bodyfit_tools STATIC
   cli/cmd_eval.cpp
 )
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The evaluation tool sets the estimator's internal tuning (core/src/fit/tuning.h, the one core
+# header outside core/include that tools may include: tools/check_layering.mjs).
+target_include_directories(bodyfit_tools PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 target_link_libraries(bodyfit_tools PUBLIC bodyfit_core nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_tools PRIVATE -Wall -Wextra)
 target_compile_definitions(bodyfit_tools PRIVATE BODYFIT_VERSION="${PROJECT_VERSION}")

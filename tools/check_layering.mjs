@@ -1,6 +1,7 @@
 // Checks the layering rules of DESIGN.md that the compiler cannot: the core does no I/O and knows
-// nothing of emscripten or the tools; the bindings include only public core headers; the web app
-// uses the wasm package by its public entry only. Prints each violation; exits 1 if any.
+// nothing of emscripten or the tools; the tools include of the core's internals only its tuning
+// (fit/tuning.h); the bindings include only public core headers; the web app uses the wasm
+// package by its public entry only. Prints each violation; exits 1 if any.
 import { readFileSync, readdirSync, statSync } from "node:fs";
 import { join, relative } from "node:path";
 
@@ -23,6 +24,11 @@ const rules = [
     forbid:
       /#include\s*[<"](emscripten\/.*|fstream|iostream|filesystem|io\/file_io\.h|io\/obj_io\.h|makehuman\/.*)[>"]/,
     why: "the core does no I/O and includes neither emscripten nor tools headers",
+  },
+  {
+    where: files("tools", /\.(h|cpp)$/),
+    forbid: /#include\s*"(fit\/(?!tuning\.h")|geometry\/|measure\/|body\/|model\/|io\/byte_io\.h)/,
+    why: "tools include the core's public headers, and of its internals only fit/tuning.h",
   },
   {
     where: ["wasm/bindings.cpp"],

@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "bodyfit/self_intersection.h"
+#include "fit/tuning.h"
 #include "io/file_io.h"
 #include "population/self_intersection.h"
 
@@ -290,7 +291,7 @@ TEST(Estimate, ExtremeButPossibleRequestsGiveAPlausibleBodyAndNameWhatIsUnmet) {
         EXPECT_GE(v, r.min) << what << ": " << name;
         EXPECT_LE(v, r.max) << what << ": " << name;
       }
-      EXPECT_LE(est.pcaMahalanobis, EstimateOptions().maxMahalanobis * 1.01) << what;
+      EXPECT_LE(est.pcaMahalanobis, fit::Tuning().maxMahalanobis * 1.01) << what;
       EXPECT_LE(est.refineDisplacement.maxMm, 100 + 1e-6);
       EXPECT_LE(est.refineDisplacement.maxLaplacianMm, 0.25 * est.refineDisplacement.maxMm + 0.5)
           << what;
@@ -429,12 +430,12 @@ TEST(Estimate, BodiesThatStillCrossThemselvesAreRetriedFromTheMean) {
     MeasurementValues values;
     for (std::size_t i = 0; i < names.size(); ++i)
       values[names[i]] = v[i] * (1 + 0.02 * normal(rng));
-    EstimateOptions withRetry;
+    fit::Tuning withRetry;
     withRetry.backOffFolds = false;  // the retry alone (the back-off has its own test)
-    EstimateOptions once = withRetry;
+    fit::Tuning once = withRetry;
     once.retryCrossingsFromMean = false;
-    auto first = f.estimator.estimate(values, once);
-    auto best = f.estimator.estimate(values, withRetry);
+    auto first = f.estimator.estimate(values, {}, once);
+    auto best = f.estimator.estimate(values, {}, withRetry);
     ASSERT_TRUE(first.isOk() && best.isOk()) << trial;
     auto met = [&](const Estimate& e) {
       int n = 0;
@@ -487,9 +488,9 @@ TEST(Estimate, ARefinementThatFoldsTheBodyIsHeldBack) {
   EstimateOptions linearOnly;
   linearOnly.stages = EstimateStages::kLinear;
   const std::size_t linearPairs = pairs(f.estimator.estimate(values, linearOnly).value().mesh);
-  EstimateOptions unchecked;
+  fit::Tuning unchecked;
   unchecked.backOffFolds = false;
-  auto folded = f.estimator.estimate(values, unchecked);
+  auto folded = f.estimator.estimate(values, {}, unchecked);
   auto held = f.estimator.estimate(values);
   ASSERT_TRUE(folded.isOk() && held.isOk());
   const Estimate& a = folded.value();

@@ -66,22 +66,15 @@ int runEval(const Args& args) {
   options.checkIntersections = args.get("check-intersections", "1") != "0";
   // Estimation options, for measuring alternatives (docs/evaluation.md).
   for (const auto& [name, target] : std::vector<std::pair<const char*, double*>>{
-           {"prior-weight", &options.estimate.priorWeight},
-           {"observation-noise", &options.estimate.observationNoise},
-           {"max-mahalanobis", &options.estimate.maxMahalanobis}}) {
+           {"prior-weight", &options.tuning.priorWeight},
+           {"observation-noise", &options.tuning.observationNoise},
+           {"max-mahalanobis", &options.tuning.maxMahalanobis}}) {
     auto v = numberOption(args, name, *target);
     if (v.isOk() && v.value() < 0)
       v = Status(ErrorCode::kInvalidArgument,
                  std::string("--") + name + " must be a number ≥ 0, not '" + args.get(name) + "'");
     if (!v.isOk()) return fail(args.command, v.status());
     *target = v.value();
-  }
-  if (args.has("pca-solver")) {
-    const std::string solver = args.get("pca-solver");
-    if (solver != "gn" && solver != "lbfgs")
-      return fail(args.command, Status(ErrorCode::kInvalidArgument,
-                                       "--pca-solver must be gn or lbfgs, not '" + solver + "'"));
-    options.estimate.pcaSolver = solver == "lbfgs" ? PcaSolver::kLbfgs : PcaSolver::kGaussNewton;
   }
 
   std::vector<std::string> paths;

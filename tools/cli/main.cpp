@@ -36,7 +36,7 @@ commands:
        [--held-out auto|file|rebuild|fresh|none] [--population FILE] [--fresh-bodies N]
        [--fresh-seed S] [--max-held-out N] [--timing-subjects N] [--check-intersections 0|1]
        [--ansur-stats FILE] [--basis BASIS] [--prior-weight G] [--observation-noise T]
-       [--max-mahalanobis R] [--pca-solver gn|lbfgs]
+       [--max-mahalanobis R]
         the estimation report, PREFIX.md and PREFIX.json: held-out population bodies (the
         model's test split from its population file, or rebuilt from its provenance; or fresh
         bodies), ANSUR II subjects, few inputs against a least-squares floor, time per stage

@@ -92,7 +92,7 @@ bool allFinite(const Mesh& m) {
 std::vector<CaseResult> runCases(const Estimator& estimator,
                                  const population::SelfIntersectionChecker* checker,
                                  const std::vector<Case>& cases, EstimateStages stages, int threads,
-                                 const EstimateOptions& base) {
+                                 const EstimateOptions& base, const fit::Tuning& tuning) {
   std::vector<CaseResult> out(cases.size());
   EstimateOptions options = base;
   options.stages = stages;
@@ -100,7 +100,7 @@ std::vector<CaseResult> runCases(const Estimator& estimator,
   parallelFor(cases.size(), threads, [&](std::size_t i) {
     const Case& c = cases[i];
     CaseResult& r = out[i];
-    auto e = estimator.estimate(c.given, options);
+    auto e = estimator.estimate(c.given, options, tuning);
     if (!e.isOk()) {
       r.error = e.status().toString();
       return;
@@ -785,7 +785,7 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
         cases.push_back({held.ids[b], valuesOf(truth[b], subset), truth[b], &held.bodies[b]});
       const std::vector<CaseResult> results =
           runCases(estimator, subset.empty() ? checker.get() : nullptr, cases,
-                   EstimateStages::kFull, options.threads, options.estimate);
+                   EstimateStages::kFull, options.threads, options.estimate, options.tuning);
       double worst = 0;
       const std::vector<double> ve = vertexErrors(results, &worst);
       ordered_json vej = ordered_json::object();
@@ -841,8 +841,9 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
     for (std::size_t c = 0; c < subjects.eval.size(); ++c)
       cases.push_back({"ansur-" + std::to_string(subjects.evalRows[c]),
                        valuesOf(subjects.eval[c], {}), subjects.eval[c], nullptr});
-    const std::vector<CaseResult> results = runCases(
-        estimator, checker.get(), cases, EstimateStages::kFull, options.threads, options.estimate);
+    const std::vector<CaseResult> results =
+        runCases(estimator, checker.get(), cases, EstimateStages::kFull, options.threads,
+                 options.estimate, options.tuning);
     const Fidelity f = fidelity(model, cases, results);
     std::string vmd;
     j["ansur"] = {{"subjects", cases.size()},
@@ -872,8 +873,9 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
     for (std::size_t c = 0; c < subjects.eval.size(); ++c)
       cases.push_back({"ansur-" + std::to_string(subjects.evalRows[c]),
                        valuesOf(subjects.eval[c], subset), subjects.eval[c], nullptr});
-    const std::vector<CaseResult> results = runCases(
-        estimator, nullptr, cases, EstimateStages::kFull, options.threads, options.estimate);
+    const std::vector<CaseResult> results =
+        runCases(estimator, nullptr, cases, EstimateStages::kFull, options.threads,
+                 options.estimate, options.tuning);
     std::string fmd;
     double ratio = kNaN;
     j["few_inputs"].push_back(fewInputs(model, subset, subjects, results, &fmd, &ratio));
@@ -887,7 +889,7 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
                                                 static_cast<std::size_t>(options.timingSubjects));
     std::vector<double> lin, pca, full, meas, total;
     for (std::size_t c = 0; c < n; ++c) {
-      auto e = estimator.estimate(valuesOf(subjects.eval[c], {}), options.estimate);
+      auto e = estimator.estimate(valuesOf(subjects.eval[c], {}), options.estimate, options.tuning);
       if (!e.isOk()) continue;
       const StageTiming& t = e.value().timings;
       lin.push_back(t.linearMs);
@@ -900,7 +902,7 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
     EstimateOptions lo = options.estimate;
     lo.stages = EstimateStages::kLinear;
     for (std::size_t c = 0; c < n; ++c) {
-      auto e = estimator.estimate(valuesOf(subjects.eval[c], kFewFive), lo);
+      auto e = estimator.estimate(valuesOf(subjects.eval[c], kFewFive), lo, options.tuning);
       if (e.isOk()) linOnly.push_back(e.value().timings.linearMs);
     }
     summary->linearMs = median(lin);
@@ -934,15 +936,14 @@ Result<EvalReport> evaluate(const std::vector<ModelInput>& models, const EvalOpt
                   "eval needs at least one model, ansurSubjects ≥ 1 and threads ≥ 1");
   ordered_json j;
   j["tool"] = "bodyfit eval";
-  j["estimate_defaults"] = {
-      {"stages", "full"},
-      {"pca_iterations", options.estimate.pcaIterations},
-      {"prior_weight", options.estimate.priorWeight},
-      {"refine_iterations", options.estimate.refineIterations},
-      {"observation_noise", options.estimate.observationNoise},
-      {"max_mahalanobis", options.estimate.maxMahalanobis},
-      {"pca_solver", options.estimate.pcaSolver == PcaSolver::kLbfgs ? "L-BFGS" : "Gauss-Newton"},
-      {"refine_method", "constrained Gauss-Newton"}};
+  j["estimate_defaults"] = {{"stages", "full"},
+                            {"pca_iterations", options.tuning.pcaIterations},
+                            {"prior_weight", options.tuning.priorWeight},
+                            {"refine_iterations", options.tuning.refineIterations},
+                            {"observation_noise", options.tuning.observationNoise},
+                            {"max_mahalanobis", options.tuning.maxMahalanobis},
+                            {"pca_solver", "Gauss-Newton"},
+                            {"refine_method", "constrained Gauss-Newton"}};
   std::string body;
   std::vector<ModelSummary> summaries;
   for (const ModelInput& m : models) {
@@ -958,11 +959,10 @@ Result<EvalReport> evaluate(const std::vector<ModelInput>& models, const EvalOpt
      << "Method: ../shared/docs/METHOD.md §5, issue 5. Errors are |achieved − requested|, "
      << "achieved measured on the output mesh with the same engine; vertex errors are mean "
      << "per-vertex distances to the true body. Defaults: stages full, stage 1 "
-     << (options.estimate.pcaSolver == PcaSolver::kGaussNewton ? "Levenberg–Marquardt" : "L-BFGS")
-     << " (≤ " << options.estimate.pcaIterations << " iterations) with prior weight "
-     << options.estimate.priorWeight << ", stage 2 constrained Gauss–Newton, ≤ "
-     << options.estimate.refineIterations << " outer iterations, then untangling "
-     << (options.estimate.untangle ? "on" : "off") << ".\n\n"
+     << "Levenberg–Marquardt (≤ " << options.tuning.pcaIterations
+     << " iterations) with prior weight " << options.tuning.priorWeight
+     << ", stage 2 constrained Gauss–Newton, ≤ " << options.tuning.refineIterations
+     << " outer iterations, then untangling " << (options.tuning.untangle ? "on" : "off") << ".\n\n"
      << "## Headline\n\n"
      << "| model | held-out vertex error, all given | with the five | ANSUR mean \\|err\\| "
         "after stage 2 | ANSUR pairs within allowance | few inputs / LS floor (2; 5) | "

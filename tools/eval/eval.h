@@ -30,6 +30,7 @@
 #include "bodyfit/measure.h"
 #include "bodyfit/model.h"
 #include "bodyfit/status.h"
+#include "fit/tuning.h"
 
 namespace bodyfit::eval {
 
@@ -49,6 +50,7 @@ struct EvalOptions {
   int timingSubjects = 30;     // single-threaded timing pass on the first ANSUR subjects
   bool checkIntersections = true;
   EstimateOptions estimate;  // the estimates' options (stages are set per part)
+  fit::Tuning tuning;        // how they are solved: the defaults, or alternatives to measure
   // For the held-out bodies (population builder): the basis, the measurement definitions and
   // the text of data/ansur2_stats.json the models were built with.
   const BodyBasis* basis = nullptr;

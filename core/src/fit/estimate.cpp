@@ -105,6 +105,8 @@ const Measurer& Estimator::measurer() const { return *impl_->measurer; }
 
 namespace {
 
+using fit::Tuning;
+
 // A discarded pass's time and iterations, added to the estimate that is returned.
 void addCost(const Estimate& from, Estimate& to) {
   to.timings.linearMs += from.timings.linearMs;
@@ -124,74 +126,23 @@ std::optional<double> budgetLeft(const EstimateOptions& options, Clock::time_poi
   return left;
 }
 
-}  // namespace
-
-Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
-                                     const EstimateOptions& options) const {
-  const Clock::time_point start = Clock::now();
-  BODYFIT_ASSIGN_OR_RETURN(Estimate first, estimateOnce(measurements, options));
-  if (!options.retryCrossingsFromMean || !options.priorAtStart ||
-      options.stages != EstimateStages::kFull || first.intersectingPairsAfter == 0)
-    return backOffIfFolded(measurements, options, start, std::move(first));
-  EstimateOptions again = options;
-  again.priorAtStart = false;
-  again.retryCrossingsFromMean = false;
-  const std::optional<double> left = budgetLeft(options, start);
-  if (!left) return first;
-  again.timeBudgetMs = *left;
-  auto second = estimateOnce(measurements, again);
-  if (!second.isOk()) {
-    if (second.status().code() == ErrorCode::kCancelled) return second.status();
-    return backOffIfFolded(measurements, options, start, std::move(first));
-  }
-  auto met = [&](const Estimate& e) {
-    int n = 0;
-    for (const auto& [name, target] : e.requested) {
-      const int i = impl_->model.measurementIndex(name);
-      if (std::abs(e.achieved.at(name) - target) <= impl_->allowance[i]) ++n;
-    }
-    return n;
-  };
-  Estimate& retry = second.value();
-  const bool keepRetry =
-      retry.intersectingPairsAfter < first.intersectingPairsAfter && met(retry) >= met(first);
-  Estimate& kept = keepRetry ? retry : first;
-  kept.retriedFromMean = keepRetry;
-  // Both passes ran: their time and iterations are the estimate's, whichever body is kept.
-  addCost(keepRetry ? first : retry, kept);
-  return backOffIfFolded(measurements, keepRetry ? again : options, start, std::move(kept));
-}
-
-Result<Estimate> Estimator::backOffIfFolded(const MeasurementValues& measurements,
-                                            const EstimateOptions& options, Clock::time_point start,
-                                            Estimate kept) const {
-  if (!options.backOffFolds || !options.untangle || options.stages != EstimateStages::kFull ||
-      kept.intersectingPairsAfter == 0)
-    return kept;
-  // The same pass again, now allowed to hold stage 2 back (towards that pass's linear body).
-  EstimateOptions again = options;
-  again.retryCrossingsFromMean = false;
-  const std::optional<double> left = budgetLeft(options, start);
-  if (!left) return kept;
-  again.timeBudgetMs = *left;
-  auto backedOff = estimateOnce(measurements, again, /*backOff=*/true);
-  if (!backedOff.isOk()) {
-    if (backedOff.status().code() == ErrorCode::kCancelled) return backedOff.status();
-    return kept;
-  }
-  Estimate& out = backedOff.value();
-  out.retriedFromMean = kept.retriedFromMean;
-  addCost(kept, out);
-  return std::move(out);
-}
-
-namespace {
-
-// The steps of estimateOnce, each out of line ([[gnu::noinline]]). Inlined, estimateOnce was one
-// 49 KB wasm function, and V8 compiles a function as a whole: its baseline compile took ~30 ms
-// inside the first estimate (node, --trace-wasm-compilation-times), ~6 ms split.
+// The steps of a pass, each out of line ([[gnu::noinline]]). Inlined, the pass was one 49 KB
+// wasm function, and V8 compiles a function as a whole: its baseline compile took ~30 ms inside
+// the first estimate (node, --trace-wasm-compilation-times), ~6 ms split.
 
 Status cancelled() { return Status(ErrorCode::kCancelled, "estimate cancelled by the caller"); }
+
+bool keepGoing(const EstimateOptions& options, const char* stage, double progress) {
+  return !options.progress || options.progress(stage, progress);
+}
+
+// EstimateOptions::keepStages: the body after `stage`, measured.
+void keepStage(const Estimator::Impl& impl, const EstimateOptions& options, EstimateStages stage,
+               const Mesh& mesh, Estimate& out) {
+  if (!options.keepStages) return;
+  auto values = impl.measurer->measure(mesh);
+  out.stageBodies.push_back({stage, mesh, values.isOk() ? values.value() : std::vector<double>()});
+}
 
 std::string measurementList(const ShapeModel& model) {
   std::string names;
@@ -226,12 +177,12 @@ std::string measurementList(const ShapeModel& model) {
 
 /**
  * Pushes apart the triangles of out.mesh that cross. The push can move a girth's plane onto
- * another loop (a neck read 206 mm off on ANSUR II): it is kept only if no request ends further
- * from its target than the allowance or than it was before. False when it was not kept.
+ * another loop (a neck read 206 mm off on ANSUR II): it is kept only if every request ends
+ * within its allowance or no further from its target than before. False when it was not kept.
  */
 [[gnu::noinline]] bool untangleBody(const Estimator::Impl& impl, const Requests& r,
-                                    const EstimateOptions& options, Estimate& out) {
-  const fit::Untangler* untangler = options.untangle ? impl.untangler() : nullptr;
+                                    const Tuning& tuning, Estimate& out) {
+  const fit::Untangler* untangler = tuning.untangle ? impl.untangler() : nullptr;
   if (!untangler) return true;
   Mesh untangled = out.mesh;
   const fit::UntangleReport u = untangler->untangle(untangled);
@@ -244,7 +195,7 @@ std::string measurementList(const ShapeModel& model) {
     const int i = r.given[j];
     const double was = std::abs(before.value()[i] - r.targets[j]);
     const double is = std::abs(after.value()[i] - r.targets[j]);
-    keep = is <= std::max(was, impl.allowance[i]);
+    keep = is <= was || impl.withinAllowance(i, is);
   }
   if (keep) {
     out.mesh = std::move(untangled);
@@ -263,10 +214,10 @@ void warnIfCrossing(bool untangled, Estimate& out) {
 }
 
 /**
- * EstimateOptions::backOffFolds: out.mesh (the refined body, untangled) crosses itself more than
- * `base` (the linear body) does, so it is replaced by the body with the largest share of the
- * change from `base` whose untangled body crosses no more. With no share of it, that is `base`
- * untangled, which crosses no more than before by construction.
+ * The back-off (fallback 3 of Estimator::estimate): out.mesh (the refined body, untangled)
+ * crosses itself more than `base` (the linear body) does, so it is replaced by the body with the
+ * largest share of the change from `base` whose untangled body crosses no more. With no share of
+ * it, that is `base` untangled, which crosses no more than before by construction.
  */
 [[gnu::noinline]] void backOffFolds(const Estimator::Impl& impl, const Mesh& base, Estimate& out) {
   const fit::Untangler* untangler = impl.untangler();
@@ -311,90 +262,61 @@ void warnIfCrossing(bool untangled, Estimate& out) {
                          std::to_string(basePairs) + ")");
 }
 
-int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
-  int n = 0;
-  for (const RefinedMeasurement& m : r.requested)
-    if (std::abs(m.error) <= impl.allowance[m.measurement]) ++n;
-  return n;
-}
-
 /**
- * Stage 2's solve of every request, and when it leaves some unmet, a second solve without them.
- * Measurements that cannot all be met together (a kinked geodesic that has run out of
- * straightening, or ANSUR's sleeve outseam shorter than the two arm segments it spans) make the
- * constrained solve spread the misfit over their neighbours. The second solve drops the unmet
- * geodesics (fixed vertex paths: the ones that run out of ways to change) or, with none, every
- * unmet request, and is kept unless it meets fewer requests within their allowance.
+ * The linear stage and stage 1 of a pass, and a pca estimate's untangling: out.mesh becomes the
+ * last stage's body and, when `wantLinearBody` or keepStages, `linearBody` the linear one.
+ * Returns the linear conditional (its predictions are reported); kCancelled when the caller
+ * cancelled.
  */
-[[gnu::noinline]] Result<Refinement> refineRequests(const Estimator::Impl& impl,
-                                                    const Refiner& refiner, const Requests& r,
-                                                    const EstimateOptions& options,
-                                                    Clock::time_point start, RefineOptions& ro,
-                                                    const Mesh& body) {
-  std::vector<RefineTarget> targets;
-  for (std::size_t j = 0; j < r.given.size(); ++j) targets.push_back({r.given[j], r.targets[j]});
-  auto refined = refiner.refine(body, targets, ro);
-  if (!options.retryWithoutUnmet || !refined.isOk() ||
-      refined.value().stop == RefineStop::kCancelled || refined.value().converged ||
-      refined.value().requested.size() <= 1)
-    return refined;
-  const auto& defs = impl.model.definitions().measurements;
-  auto unmet = [&](const RefinedMeasurement& m) {
-    return std::abs(m.error) > impl.allowance[m.measurement];
-  };
-  bool geodesicUnmet = false;
-  for (const RefinedMeasurement& m : refined.value().requested)
-    if (unmet(m) && defs[m.measurement].kind == MeasurementKind::kGeodesic) geodesicUnmet = true;
-  std::vector<RefineTarget> kept;
-  for (const RefinedMeasurement& m : refined.value().requested)
-    if (!unmet(m) || (geodesicUnmet && defs[m.measurement].kind != MeasurementKind::kGeodesic))
-      kept.push_back({m.measurement, m.target});
-  if (kept.empty() || kept.size() >= refined.value().requested.size()) return refined;
-  if (options.timeBudgetMs > 0)
-    ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
-  auto second = refiner.refine(body, kept, ro);
-  if (!second.isOk() || second.value().stop == RefineStop::kCancelled) return refined;
-  // Score the retry on every request, the dropped ones included.
-  Refinement& r2 = second.value();
-  std::vector<RefinedMeasurement> all;
-  for (const RefineTarget& t : targets) {
-    RefinedMeasurement m;
-    m.measurement = t.measurement;
-    m.target = t.value;
-    m.achieved = r2.values[t.measurement];
-    m.error = m.achieved - m.target;
-    all.push_back(m);
+[[gnu::noinline]] Result<Conditional> runLinearAndStage1(const Estimator::Impl& impl,
+                                                         const Requests& r,
+                                                         const EstimateOptions& options,
+                                                         const Tuning& tuning, bool wantLinearBody,
+                                                         Mesh& linearBody, Estimate& out) {
+  const ShapeModel& model = impl.model;
+  const Clock::time_point start = Clock::now();
+  Conditional linear = conditionOnMeasurements(
+      model, r.given, Eigen::Map<const VectorXd>(r.targets.data(), r.targets.size()));
+  out.timings.linearMs = msSince(start);
+  VectorXd weights = linear.weights;
+  out.linearMahalanobis = mahalanobis(model, weights);
+  if (tuning.maxMahalanobis > 0 && out.linearMahalanobis > tuning.maxMahalanobis) {
+    weights *= tuning.maxMahalanobis / out.linearMahalanobis;
+    out.warnings.push_back(
+        "the requested measurements lie far outside the training population (Mahalanobis "
+        "distance " +
+        formatNumber(out.linearMahalanobis) +
+        " of the linear prediction): the model's part of "
+        "the body was held at distance " +
+        formatNumber(tuning.maxMahalanobis) + " and the per-vertex refinement makes up the rest");
   }
-  r2.requested = all;
-  // At equal counts the retry wins: the first solve's partial progress on an unmet geodesic is
-  // bought with a spike (measured: a 25 mm bump at the elbow straightening the arm path, against
-  // ≤ 2 mm without it) and meets nothing more.
-  if (metWithinAllowance(impl, r2) < metWithinAllowance(impl, refined.value())) return refined;
-  r2.iterations += refined.value().iterations;
-  return second;
+  if (!keepGoing(options, "linear", 1)) return cancelled();
+  if (wantLinearBody || options.keepStages) linearBody = model.reconstruct(weights);
+  keepStage(impl, options, EstimateStages::kLinear, linearBody, out);
+  if (options.stages != EstimateStages::kLinear) {
+    fit::runStage1(impl, r, tuning, fit::robustStart(impl, r, tuning, weights), weights, out);
+    if (!keepGoing(options, "pca", 1)) return cancelled();
+  }
+  out.pcaMahalanobis = mahalanobis(model, weights);
+  out.mesh = model.reconstruct(weights);
+  // The last stage's body is untangled (not the linear one: the live path stays ~1 ms).
+  if (options.stages == EstimateStages::kPca) {
+    const Clock::time_point t0 = Clock::now();
+    warnIfCrossing(untangleBody(impl, r, tuning, out), out);
+    out.timings.pcaMs += msSince(t0);
+  }
+  if (options.stages != EstimateStages::kLinear)
+    keepStage(impl, options, EstimateStages::kPca, out.mesh, out);
+  return linear;
 }
 
 /**
- * Stage 2 on out.mesh, then untangled (and, given `backOffTo`, held back towards that body if
- * the result crosses itself more); kCancelled when the caller cancelled.
+ * Stage 2's solve kept (`refined`) on out.mesh, untangled, and given `backOffTo` held back
+ * towards that body if the result crosses itself more; kCancelled when the caller cancelled.
  */
-[[gnu::noinline]] Status runStage2(const Estimator::Impl& impl, const Requests& r,
-                                   const EstimateOptions& options, Clock::time_point start,
-                                   const Mesh* backOffTo, Estimate& out) {
-  const Clock::time_point t0 = Clock::now();
-  RefineOptions ro;
-  ro.method =
-      options.usePaperEnergy ? RefineMethod::kPaperLbfgs : RefineMethod::kConstrainedGaussNewton;
-  ro.lambda = options.lambda;
-  ro.maxOuterIterations = options.refineIterations;
-  if (options.timeBudgetMs > 0)
-    ro.timeBudgetMs = std::max(1.0, options.timeBudgetMs - msSince(start));
-  if (options.progress) ro.cancel = [&] { return !options.progress("full", 0.5); };
-  const Clock::time_point prepareStart = Clock::now();
-  const bool prepared = impl.refinerReady();
-  BODYFIT_ASSIGN_OR_RETURN(const Refiner* refiner, impl.refiner());
-  if (!prepared) out.timings.prepareMs = msSince(prepareStart);
-  auto refined = refineRequests(impl, *refiner, r, options, start, ro, out.mesh);
+[[gnu::noinline]] Status finishStage2(const Estimator::Impl& impl, const Requests& r,
+                                      const Tuning& tuning, Result<Refinement> refined,
+                                      const Mesh* backOffTo, Estimate& out) {
   if (refined.isOk()) {
     if (refined.value().stop == RefineStop::kCancelled) return cancelled();
     out.mesh = std::move(refined.value().mesh);
@@ -404,12 +326,32 @@ int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
   } else {
     out.warnings.push_back("stage 2 could not refine the body: " + refined.status().message());
   }
-  const bool untangled = untangleBody(impl, r, options, out);
-  if (backOffTo && options.untangle && out.intersectingPairsAfter > 0)
+  const bool untangled = untangleBody(impl, r, tuning, out);
+  if (backOffTo && tuning.untangle && out.intersectingPairsAfter > 0)
     backOffFolds(impl, *backOffTo, out);
   warnIfCrossing(untangled || out.refinementShare < 1, out);
-  out.timings.fullMs = msSince(t0) - out.timings.prepareMs;
   return Status();
+}
+
+/**
+ * Fallback 1's targets: every request of `first` without the geodesics it left outside their
+ * allowance (fixed vertex paths: the ones that run out of ways to change) or, with none of
+ * those, without every request it left outside.
+ */
+std::vector<RefineTarget> withoutUnmet(const Estimator::Impl& impl, const Refinement& first) {
+  const auto& defs = impl.model.definitions().measurements;
+  auto unmet = [&](const RefinedMeasurement& m) {
+    return !impl.withinAllowance(m.measurement, m.error);
+  };
+  auto geodesic = [&](const RefinedMeasurement& m) {
+    return defs[m.measurement].kind == MeasurementKind::kGeodesic;
+  };
+  bool geodesicUnmet = false;
+  for (const RefinedMeasurement& m : first.requested) geodesicUnmet |= unmet(m) && geodesic(m);
+  std::vector<RefineTarget> kept;
+  for (const RefinedMeasurement& m : first.requested)
+    if (!unmet(m) || (geodesicUnmet && !geodesic(m))) kept.push_back({m.measurement, m.target});
+  return kept;
 }
 
 /** Measures the final body: achieved values, a warning per unmet request, predictions. */
@@ -427,7 +369,7 @@ int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
     out.requested[name] = r.targets[j];
     const double value = achieved.value()[r.given[j]];
     const double error = value - r.targets[j];
-    if (std::abs(error) > impl.allowance[r.given[j]]) {
+    if (!impl.withinAllowance(r.given[j], error)) {
       out.converged = false;
       const char* unit = name == "body_mass" ? " kg" : " mm";
       out.warnings.push_back(name + " could not be met: the body has " + formatNumber(value) +
@@ -445,65 +387,129 @@ int metWithinAllowance(const Estimator::Impl& impl, const Refinement& r) {
 
 }  // namespace
 
-Result<Estimate> Estimator::estimateOnce(const MeasurementValues& measurements,
-                                         const EstimateOptions& options, bool backOff) const {
+Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
+                                     const EstimateOptions& options) const {
+  return estimate(measurements, options, Tuning());
+}
+
+/**
+ * The passes of an estimate and its three fallbacks, each run only when the one before leaves
+ * its problem. A request is met when it is within its allowance (Impl::withinAllowance, the one
+ * test); every pass's time and iterations count, whichever body is kept.
+ *  1. retryWithoutUnmet: when stage 2 leaves requests unmet, it is solved again without them
+ *     (withoutUnmet) and that is kept unless it meets fewer. Measurements that cannot all be
+ *     met together (a kinked geodesic that has run out of straightening, or ANSUR's sleeve
+ *     outseam shorter than the two arm segments it spans) make the constrained solve spread the
+ *     misfit over their neighbours. At equal counts the retry wins: the first solve's partial
+ *     progress on an unmet geodesic is bought with a spike (measured: a 25 mm bump at the elbow
+ *     straightening the arm path, against ≤ 2 mm without it) and meets nothing more.
+ *  2. retryCrossingsFromMean: a full estimate whose body still passes through itself after
+ *     untangling is run again with stage 1's prior anchored at the model's mean, and that body
+ *     is kept if it crosses itself less and meets as many requests.
+ *  3. backOffFolds: when the kept body still crosses itself more than its linear body, its pass
+ *     is run again with the refinement held back (backOffFolds): a valid body comes before
+ *     meeting every request, and the ones then missed get their warnings.
+ */
+Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
+                                     const EstimateOptions& options, const Tuning& tuning) const {
   const Impl& impl = *impl_;
-  const ShapeModel& model = impl.model;
   const Clock::time_point start = Clock::now();
-  BODYFIT_ASSIGN_OR_RETURN(const Requests r, readRequests(model, measurements));
-  auto keepGoing = [&](const char* stage, double progress) {
-    return !options.progress || options.progress(stage, progress);
+  BODYFIT_ASSIGN_OR_RETURN(const Requests r, readRequests(impl.model, measurements));
+  std::vector<RefineTarget> targets;
+  for (std::size_t j = 0; j < r.given.size(); ++j) targets.push_back({r.given[j], r.targets[j]});
+  const bool full = options.stages == EstimateStages::kFull;
+
+  // One pass of the stages, stage 1 as `t` has it, within `budgetMs` from its start (0: none);
+  // with `backOff` stage 2 may be held back towards the linear body.
+  auto pass = [&](const Tuning& t, bool backOff, double budgetMs) -> Result<Estimate> {
+    const Clock::time_point passStart = Clock::now();
+    Estimate out;
+    Mesh linearBody;
+    BODYFIT_ASSIGN_OR_RETURN(const Conditional linear,
+                             runLinearAndStage1(impl, r, options, t, backOff, linearBody, out));
+    if (full) {
+      const Clock::time_point t0 = Clock::now();
+      const bool prepared = impl.refinerReady();
+      BODYFIT_ASSIGN_OR_RETURN(const Refiner* refiner, impl.refiner());
+      if (!prepared) out.timings.prepareMs = msSince(t0);
+      RefineOptions ro;
+      ro.maxOuterIterations = t.refineIterations;
+      if (options.progress) ro.cancel = [&] { return !options.progress("full", 0.5); };
+      auto solve = [&](const std::vector<RefineTarget>& these) {
+        if (budgetMs > 0) ro.timeBudgetMs = std::max(1.0, budgetMs - msSince(passStart));
+        return refiner->refine(out.mesh, these, ro);
+      };
+      auto met = [&](const Refinement& x) {  // over every request, the dropped ones included
+        int n = 0;
+        for (const RefineTarget& g : targets)
+          n += impl.withinAllowance(g.measurement, x.values[g.measurement] - g.value);
+        return n;
+      };
+      Result<Refinement> refined = solve(targets);
+      // Fallback 1.
+      if (t.retryWithoutUnmet && refined.isOk() && refined.value().stop != RefineStop::kCancelled &&
+          !refined.value().converged && targets.size() > 1) {
+        const std::vector<RefineTarget> fewer = withoutUnmet(impl, refined.value());
+        if (!fewer.empty() && fewer.size() < targets.size()) {
+          auto second = solve(fewer);
+          if (second.isOk() && second.value().stop != RefineStop::kCancelled &&
+              met(second.value()) >= met(refined.value())) {
+            second.value().iterations += refined.value().iterations;
+            refined = std::move(second);
+          }
+        }
+      }
+      BODYFIT_RETURN_IF_ERROR(
+          finishStage2(impl, r, t, std::move(refined), backOff ? &linearBody : nullptr, out));
+      out.timings.fullMs = msSince(t0) - out.timings.prepareMs;
+      if (!keepGoing(options, "full", 1)) return cancelled();
+      keepStage(impl, options, EstimateStages::kFull, out.mesh, out);
+    }
+    BODYFIT_RETURN_IF_ERROR(reportAchieved(impl, r, linear, out));
+    return out;
   };
-  Estimate out;
-  auto keepStage = [&](EstimateStages stage, const Mesh& mesh) {
-    if (!options.keepStages) return;
-    auto values = impl.measurer->measure(mesh);
-    out.stageBodies.push_back(
-        {stage, mesh, values.isOk() ? values.value() : std::vector<double>()});
+  auto met = [&](const Estimate& e) {
+    int n = 0;
+    for (const auto& [name, target] : e.requested)
+      n += impl.withinAllowance(impl.model.measurementIndex(name), e.achieved.at(name) - target);
+    return n;
   };
 
-  const Conditional linear = conditionOnMeasurements(
-      model, r.given, Eigen::Map<const VectorXd>(r.targets.data(), r.targets.size()));
-  out.timings.linearMs = msSince(start);
-  VectorXd weights = linear.weights;
-  out.linearMahalanobis = mahalanobis(model, weights);
-  if (options.maxMahalanobis > 0 && out.linearMahalanobis > options.maxMahalanobis) {
-    weights *= options.maxMahalanobis / out.linearMahalanobis;
-    out.warnings.push_back(
-        "the requested measurements lie far outside the training population (Mahalanobis "
-        "distance " +
-        formatNumber(out.linearMahalanobis) +
-        " of the linear prediction): the model's part of "
-        "the body was held at distance " +
-        formatNumber(options.maxMahalanobis) + " and the per-vertex refinement makes up the rest");
+  BODYFIT_ASSIGN_OR_RETURN(Estimate kept, pass(tuning, false, options.timeBudgetMs));
+  Tuning keptTuning = tuning;
+  // Fallback 2.
+  if (tuning.retryCrossingsFromMean && tuning.priorAtStart && full &&
+      kept.intersectingPairsAfter > 0) {
+    const std::optional<double> left = budgetLeft(options, start);
+    if (!left) return kept;
+    Tuning fromMean = tuning;
+    fromMean.priorAtStart = false;
+    auto retry = pass(fromMean, false, *left);
+    if (!retry.isOk() && retry.status().code() == ErrorCode::kCancelled) return retry.status();
+    if (retry.isOk()) {
+      const bool better = retry.value().intersectingPairsAfter < kept.intersectingPairsAfter &&
+                          met(retry.value()) >= met(kept);
+      if (better) {
+        std::swap(kept, retry.value());
+        keptTuning = fromMean;
+      }
+      kept.retriedFromMean = better;
+      addCost(retry.value(), kept);
+    }
   }
-  if (!keepGoing("linear", 1)) return cancelled();
-  const VectorXd start1 = fit::robustStart(impl, r, options, weights);
-  const Mesh linearBody = backOff || options.keepStages ? model.reconstruct(weights) : Mesh{};
-  if (options.keepStages) keepStage(EstimateStages::kLinear, linearBody);
-
-  if (options.stages != EstimateStages::kLinear) {
-    fit::runStage1(impl, r, options, start1, weights, out);
-    if (!keepGoing("pca", 1)) return cancelled();
+  // Fallback 3.
+  if (tuning.backOffFolds && tuning.untangle && full && kept.intersectingPairsAfter > 0) {
+    const std::optional<double> left = budgetLeft(options, start);
+    if (!left) return kept;
+    auto held = pass(keptTuning, true, *left);
+    if (!held.isOk() && held.status().code() == ErrorCode::kCancelled) return held.status();
+    if (held.isOk()) {
+      held.value().retriedFromMean = kept.retriedFromMean;
+      addCost(kept, held.value());
+      return held;
+    }
   }
-  out.pcaMahalanobis = mahalanobis(model, weights);
-  out.mesh = model.reconstruct(weights);
-  // The last stage's body is untangled (not the linear one: the live path stays ~1 ms).
-  if (options.stages == EstimateStages::kPca) {
-    const Clock::time_point t0 = Clock::now();
-    warnIfCrossing(untangleBody(impl, r, options, out), out);
-    out.timings.pcaMs += msSince(t0);
-  }
-  if (options.stages != EstimateStages::kLinear) keepStage(EstimateStages::kPca, out.mesh);
-
-  if (options.stages == EstimateStages::kFull) {
-    BODYFIT_RETURN_IF_ERROR(
-        runStage2(impl, r, options, start, backOff ? &linearBody : nullptr, out));
-    if (!keepGoing("full", 1)) return cancelled();
-    keepStage(EstimateStages::kFull, out.mesh);
-  }
-  BODYFIT_RETURN_IF_ERROR(reportAchieved(impl, r, linear, out));
-  return out;
+  return kept;
 }
 
 }  // namespace bodyfit

@@ -14,6 +14,7 @@
 #include "bodyfit/measure.h"
 #include "bodyfit/refine.h"
 #include "bodyfit/self_intersection.h"
+#include "fit/tuning.h"
 #include "fit/untangle.h"
 
 namespace bodyfit {
@@ -65,6 +66,12 @@ struct Estimator::Impl {
   Mesh templateMesh;
   std::unique_ptr<Measurer> measurer;
   std::vector<double> allowance;  // per measurement (mm; kg for body_mass)
+
+  // The one test of a request being met: |achieved − requested| within the measurement's
+  // ISO 20685-1 allowance.
+  bool withinAllowance(int measurement, double error) const {
+    return std::abs(error) <= allowance[static_cast<std::size_t>(measurement)];
+  }
 
   // The basis again, row-major and in float (half the memory of a double copy): stage 1's
   // Jacobian reads it a vertex at a time. Float is enough for a search direction; every step is

@@ -1,8 +1,6 @@
-// Stage 1: see stage1.h. The solvers' helpers stay out of line ([[gnu::noinline]]): inlined
+// Stage 1: see stage1.h. The solver's helpers stay out of line ([[gnu::noinline]]): inlined
 // into one function they made a 26 KB wasm function, and V8 compiles a function whole.
 #include "fit/stage1.h"
-
-#include <LBFGS.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,61 +11,6 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 namespace {
-
-// Stage 1's energy on the PCA weights: Σ ((m_i(Aw + μ) − t_i) / allowance_i)² + γ Σ w_k²/σ_k².
-class PcaEnergy {
- public:
-  PcaEnergy(const Estimator::Impl& impl, const std::vector<int>& given,
-            const std::vector<double>& targets, double priorWeight, double maxMahalanobis)
-      : impl_(impl),
-        given_(given),
-        targets_(targets),
-        priorWeight_(priorWeight),
-        maxR2_(maxMahalanobis * maxMahalanobis) {}
-
-  double operator()(const VectorXd& w, VectorXd& grad) {
-    ++evaluations;
-    const ShapeModel& model = impl_.model;
-    const Mesh body = model.reconstruct(w);
-    auto results = impl_.measurer->measureDetailed(body, true, false);
-    grad = 2 * priorWeight_ * w.cwiseQuotient(model.variances());
-    const double r2 = w.cwiseProduct(w).cwiseQuotient(model.variances()).sum();
-    double energy = priorWeight_ * r2;
-    if (maxR2_ > 0 && r2 > maxR2_) {  // the trust region: a quadratic wall outside r = max
-      const double excess = r2 - maxR2_;
-      energy += kWall * excess * excess;
-      grad += 4 * kWall * excess * w.cwiseQuotient(model.variances());
-    }
-    if (!results.isOk()) {  // a plane missed the body: steer back with the prior alone
-      failed = true;
-      return energy + 1e12;
-    }
-    const MatrixXd& a = model.basis();
-    VectorXd gx = VectorXd::Zero(a.rows());
-    for (std::size_t j = 0; j < given_.size(); ++j) {
-      const MeasurementResult& r = results.value()[given_[j]];
-      const double s = impl_.allowance[given_[j]];
-      const double residual = (r.value - targets_[j]) / s;
-      energy += residual * residual;
-      const double scale = 2 * residual / s;
-      for (std::size_t e = 0; e < r.gradient.vertices.size(); ++e)
-        gx.segment<3>(3 * r.gradient.vertices[e]) += scale * r.gradient.d[e];
-    }
-    grad += a.transpose() * gx;
-    return energy;
-  }
-
-  int evaluations = 0;
-  bool failed = false;
-
- private:
-  const Estimator::Impl& impl_;
-  const std::vector<int>& given_;
-  const std::vector<double>& targets_;
-  double priorWeight_;
-  double maxR2_;
-  static constexpr double kWall = 100;
-};
 
 // J = G A for stage 1: row j is measurement given[j]'s sparse vertex gradient, over its
 // allowance, times the basis, summed over the basis rows it touches. Those rows come from the
@@ -97,18 +40,17 @@ MatrixXd weightJacobian(const std::vector<MeasurementResult>& measured,
 // when every |r_j| ≤ 0.05 (a twentieth of the allowance), the energy stops falling, or after
 // `iterations`. Returns the iterations taken; `failed` when the first body cannot be measured.
 [[gnu::noinline]] int pcaGaussNewton(const Estimator::Impl& impl, const std::vector<int>& given,
-                                     const std::vector<double>& targets,
-                                     const EstimateOptions& options, double maxMahalanobis,
+                                     const std::vector<double>& targets, const Tuning& tuning,
                                      VectorXd& w, bool& failed) {
   const ShapeModel& model = impl.model;
   const Eigen::Index k = model.basis().cols();
   const VectorXd invVar = model.variances().cwiseInverse();
-  const double gamma = options.priorWeight, maxR2 = maxMahalanobis * maxMahalanobis;
+  const double gamma = tuning.priorWeight, maxR2 = tuning.maxMahalanobis * tuning.maxMahalanobis;
   constexpr double kWall = 100;
   const std::size_t m = given.size();
   // The prior pulls towards `anchor`: the start (the conditional mean: stage 1 then only
   // corrects what the linear prediction missed) or the model's mean.
-  const VectorXd anchor = options.priorAtStart ? w : VectorXd::Zero(k);
+  const VectorXd anchor = tuning.priorAtStart ? w : VectorXd::Zero(k);
   auto energyOf = [&](const VectorXd& x, const std::vector<MeasurementResult>& values) {
     const double r2 = x.cwiseProduct(x).cwiseProduct(invVar).sum();
     double e = gamma * (x - anchor).cwiseProduct(x - anchor).cwiseProduct(invVar).sum();
@@ -130,7 +72,7 @@ MatrixXd weightJacobian(const std::vector<MeasurementResult>& measured,
     failed = true;
     return 0;
   }
-  for (int iteration = 0; iteration < options.pcaIterations && !done; ++iteration) {
+  for (int iteration = 0; iteration < tuning.pcaIterations && !done; ++iteration) {
     const double energy = energyOf(w, measured.value());
     VectorXd res(static_cast<Eigen::Index>(m));
     double worst = 0;
@@ -179,33 +121,12 @@ MatrixXd weightJacobian(const std::vector<MeasurementResult>& measured,
   return taken;
 }
 
-/** Stage 1 as the paper has it: L-BFGS on E_m (+ the prior), from the linear prediction. */
-[[gnu::noinline]] void runStage1Lbfgs(const Estimator::Impl& impl, const Requests& r,
-                                      const EstimateOptions& options, VectorXd& weights,
-                                      Estimate& out) {
-  LBFGSpp::LBFGSParam<double> param;
-  param.max_iterations = options.pcaIterations;
-  param.epsilon = 1e-6;
-  param.past = 2;
-  param.delta = 1e-7;
-  LBFGSpp::LBFGSSolver<double> solver(param);
-  PcaEnergy energy(impl, r.given, r.targets, options.priorWeight, options.maxMahalanobis);
-  double fx = 0;
-  VectorXd w = weights;
-  try {  // LBFGSpp reports line-search trouble by throwing; the last iterate is still usable
-    out.pcaIterations = solver.minimize(energy, w, fx);
-  } catch (const std::exception&) {
-    out.warnings.push_back("stage 1 stopped early (line search); its last iterate is used");
-  }
-  if (w.allFinite() && !energy.failed) weights = w;
-}
-
 }  // namespace
 
-VectorXd robustStart(const Estimator::Impl& impl, const Requests& r, const EstimateOptions& options,
+VectorXd robustStart(const Estimator::Impl& impl, const Requests& r, const Tuning& tuning,
                      const VectorXd& weights) {
   VectorXd start = weights;
-  if (options.stages == EstimateStages::kLinear || options.observationNoise <= 0) return start;
+  if (tuning.observationNoise <= 0) return start;
   const ShapeModel& model = impl.model;
   const Eigen::Index k = static_cast<Eigen::Index>(model.components());
   const MatrixXd& cov = model.jointCovariance();
@@ -215,30 +136,25 @@ VectorXd robustStart(const Estimator::Impl& impl, const Requests& r, const Estim
   MatrixXd sss = cov(idx, idx);
   VectorXd ds(static_cast<Eigen::Index>(idx.size()));
   for (std::size_t a = 0; a < idx.size(); ++a) {
-    const double tau = options.observationNoise * impl.allowance[r.given[a]];
+    const double tau = tuning.observationNoise * impl.allowance[r.given[a]];
     sss(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a)) += tau * tau;
     ds[static_cast<Eigen::Index>(a)] = r.targets[a] - mean[idx[a]];
   }
   const VectorXd robust = mean.head(k) + cov(Eigen::seqN(0, k), idx) * sss.ldlt().solve(ds);
   if (robust.allFinite()) start = robust;
   const double radius = mahalanobis(model, start);
-  if (options.maxMahalanobis > 0 && radius > options.maxMahalanobis)
-    start *= options.maxMahalanobis / radius;
+  if (tuning.maxMahalanobis > 0 && radius > tuning.maxMahalanobis)
+    start *= tuning.maxMahalanobis / radius;
   return start;
 }
 
-void runStage1(const Estimator::Impl& impl, const Requests& r, const EstimateOptions& options,
+void runStage1(const Estimator::Impl& impl, const Requests& r, const Tuning& tuning,
                const VectorXd& start, VectorXd& weights, Estimate& out) {
   const Clock::time_point t0 = Clock::now();
-  if (options.pcaSolver == PcaSolver::kGaussNewton) {
-    VectorXd w = start;
-    bool failed = false;
-    out.pcaIterations =
-        pcaGaussNewton(impl, r.given, r.targets, options, options.maxMahalanobis, w, failed);
-    if (w.allFinite() && !failed) weights = w;
-  } else {
-    runStage1Lbfgs(impl, r, options, weights, out);
-  }
+  VectorXd w = start;
+  bool failed = false;
+  out.pcaIterations = pcaGaussNewton(impl, r.given, r.targets, tuning, w, failed);
+  if (w.allFinite() && !failed) weights = w;
   out.timings.pcaMs = msSince(t0);
 }
 

@@ -1,5 +1,5 @@
 // Stage 1 (METHOD.md §3): from the linear prediction to PCA weights whose body meets the
-// requested measurements, by Levenberg–Marquardt (the default) or the paper's L-BFGS.
+// requested measurements, by Levenberg–Marquardt.
 #pragma once
 
 #include <Eigen/Core>
@@ -13,17 +13,16 @@ namespace bodyfit::fit {
  * (Σ_SS + diag(τ²), τ = observationNoise × allowance). Real measurement vectors disagree with the
  * model's measurement manifold by more than its tiny ridge allows, and the exact conditional
  * then extrapolates along directions the population barely varies in. `weights` (the linear
- * prediction) for a linear estimate or without observation noise.
+ * prediction) without observation noise.
  */
-Eigen::VectorXd robustStart(const Estimator::Impl& impl, const Requests& r,
-                            const EstimateOptions& options, const Eigen::VectorXd& weights);
+Eigen::VectorXd robustStart(const Estimator::Impl& impl, const Requests& r, const Tuning& tuning,
+                            const Eigen::VectorXd& weights);
 
 /**
- * Stage 1 from `start` (Levenberg–Marquardt) or from `weights` (L-BFGS): `weights` become its
- * result, left as they are when it fails; sets out.pcaIterations, out.timings.pcaMs and, for a
- * line-search failure, a warning.
+ * Stage 1 from `start`: `weights` become its result, left as they are when it fails; sets
+ * out.pcaIterations and out.timings.pcaMs.
  */
-void runStage1(const Estimator::Impl& impl, const Requests& r, const EstimateOptions& options,
+void runStage1(const Estimator::Impl& impl, const Requests& r, const Tuning& tuning,
                const Eigen::VectorXd& start, Eigen::VectorXd& weights, Estimate& out);
 
 }  // namespace bodyfit::fit
