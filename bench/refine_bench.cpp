@@ -51,7 +51,7 @@ const RefineSetup& setup() {
 
 void report(benchmark::State& state, const Refinement& r) {
   state.counters["iterations"] = r.iterations;
-  state.counters["converged"] = r.converged;
+  state.counters["converged"] = r.allWithinTolerance;
   double worst = 0;
   for (const RefinedMeasurement& m : r.requested) worst = std::max(worst, std::abs(m.error));
   state.counters["worst_error"] = worst;

@@ -246,7 +246,7 @@ TEST(Refine, RejectsBadArguments) {
   // Nothing requested: the start, unchanged and converged.
   auto none = refiner().refine(body, {});
   ASSERT_TRUE(none.isOk());
-  EXPECT_TRUE(none.value().converged);
+  EXPECT_TRUE(none.value().allWithinTolerance);
   EXPECT_EQ(none.value().mesh.positions, body.positions);
 }
 
@@ -259,9 +259,9 @@ TEST(Refine, WaistUpHipDownStatureHeldOnSixBodies) {
     ASSERT_TRUE(r.isOk()) << r.status().toString();
     const Refinement& out = r.value();
     print(label, out);
-    EXPECT_TRUE(out.converged) << label;
+    EXPECT_TRUE(out.allWithinTolerance) << label;
     EXPECT_EQ(out.stop, RefineStop::kConverged) << label;
-    EXPECT_TRUE(out.unmet.empty()) << label;
+    EXPECT_TRUE(out.outsideTolerance.empty()) << label;
     EXPECT_LE(out.iterations, 3) << label;
     EXPECT_TRUE(finiteMesh(out.mesh)) << label;
     expectFidelity(out, targets, label);
@@ -283,8 +283,8 @@ TEST(Refine, AllMeasurementsMovedOnSixBodies) {
     ASSERT_TRUE(r.isOk()) << r.status().toString();
     const Refinement& out = r.value();
     print(label, out);
-    for (const std::string& u : out.unmet) std::printf("    unmet %s\n", u.c_str());
-    EXPECT_TRUE(out.converged) << label;
+    for (const std::string& u : out.outsideTolerance) std::printf("    unmet %s\n", u.c_str());
+    EXPECT_TRUE(out.allWithinTolerance) << label;
     EXPECT_TRUE(finiteMesh(out.mesh)) << label;
     expectFidelity(out, targets, label);
     expectSmooth(body, out, 2.0, label);
@@ -298,7 +298,7 @@ TEST(Refine, UnrequestedMeasurementsStayFree) {
   // Only the waist: the hip below it follows the smooth change, it is not held.
   auto alone = refiner().refine(body, {{waist, v[waist] + 60}});
   ASSERT_TRUE(alone.isOk());
-  ASSERT_TRUE(alone.value().converged);
+  ASSERT_TRUE(alone.value().allWithinTolerance);
   ASSERT_EQ(alone.value().requested.size(), 1u);
   const double hipMoved = alone.value().values[hip] - v[hip];
   std::printf("  waist +60 alone moves the hip by %.2f mm\n", hipMoved);
@@ -306,7 +306,7 @@ TEST(Refine, UnrequestedMeasurementsStayFree) {
   // Asked to hold it, it holds.
   auto held = refiner().refine(body, {{waist, v[waist] + 60}, {hip, v[hip]}});
   ASSERT_TRUE(held.isOk());
-  EXPECT_TRUE(held.value().converged);
+  EXPECT_TRUE(held.value().allWithinTolerance);
   EXPECT_NEAR(held.value().values[hip], v[hip], 0.5);
 }
 
@@ -318,16 +318,17 @@ TEST(Refine, ImpossibleRequestIsReportedNotForced) {
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   const Refinement& out = r.value();
   print("waist x3", out);
-  EXPECT_FALSE(out.converged);
+  EXPECT_FALSE(out.allWithinTolerance);
   EXPECT_NE(out.stop, RefineStop::kConverged);
   EXPECT_TRUE(out.displacementCapped);
   EXPECT_TRUE(finiteMesh(out.mesh));
   EXPECT_LE(out.displacement.maxMm, RefineOptions().maxDisplacementMm + 1e-3);
-  ASSERT_FALSE(out.unmet.empty());
-  EXPECT_NE(out.unmet.front().find("waist_circumference"), std::string::npos) << out.unmet.front();
-  for (const std::string& u : out.unmet) std::printf("    unmet %s\n", u.c_str());
+  ASSERT_FALSE(out.outsideTolerance.empty());
+  EXPECT_NE(out.outsideTolerance.front().find("waist_circumference"), std::string::npos)
+      << out.outsideTolerance.front();
+  for (const std::string& u : out.outsideTolerance) std::printf("    unmet %s\n", u.c_str());
   ASSERT_EQ(out.requested.size(), 2u);
-  EXPECT_FALSE(out.requested[0].met);
+  EXPECT_FALSE(out.requested[0].withinTolerance);
   EXPECT_GT(out.requested[0].achieved, v[waist] + 100);  // it went as far as it was allowed
   EXPECT_LT(out.requested[0].error, -100);
 }
@@ -342,8 +343,8 @@ TEST(Refine, CancelAndTimeBudgetStopEarly) {
   ASSERT_TRUE(c.isOk());
   EXPECT_EQ(c.value().stop, RefineStop::kCancelled);
   EXPECT_EQ(c.value().iterations, 1);
-  EXPECT_FALSE(c.value().converged);
-  EXPECT_FALSE(c.value().unmet.empty());
+  EXPECT_FALSE(c.value().allWithinTolerance);
+  EXPECT_FALSE(c.value().outsideTolerance.empty());
   EXPECT_TRUE(finiteMesh(c.value().mesh));
   EXPECT_NE(c.value().mesh.positions, body.positions);  // the iteration it ran is kept
 
@@ -353,7 +354,7 @@ TEST(Refine, CancelAndTimeBudgetStopEarly) {
   ASSERT_TRUE(t.isOk());
   EXPECT_EQ(t.value().stop, RefineStop::kTimeBudget);
   EXPECT_EQ(t.value().iterations, 0);
-  EXPECT_FALSE(t.value().converged);
+  EXPECT_FALSE(t.value().allWithinTolerance);
   EXPECT_EQ(t.value().mesh.positions, body.positions);
 }
 
@@ -367,7 +368,7 @@ TEST(Refine, InnerStepsAndFreshJacobiansAlsoConverge) {
     auto r = refiner().refine(body, targets, o);
     ASSERT_TRUE(r.isOk());
     print("variant " + std::to_string(variant), r.value());
-    EXPECT_TRUE(r.value().converged) << variant;
+    EXPECT_TRUE(r.value().allWithinTolerance) << variant;
     expectFidelity(r.value(), targets, "variant " + std::to_string(variant));
   }
 }
@@ -471,11 +472,11 @@ TEST(RefineReport, DISABLED_TradeoffTable) {
     for (int c = 0; c < 2; ++c) {
       const auto targets = c == 0 ? waistHipCase(body) : allMovedCase(body, 200 + seed);
       const Refinement r = refiner().refine(body, targets).value();
-      ++histogram[r.converged ? r.iterations : 9];
+      ++histogram[r.allWithinTolerance ? r.iterations : 9];
       ms[c].push_back(r.totalMs);
-      if (!r.converged) {
+      if (!r.allWithinTolerance) {
         std::printf("  seed %u case %d: %s;", seed, c, refineStopName(r.stop));
-        for (const std::string& u : r.unmet) std::printf(" %s;", u.c_str());
+        for (const std::string& u : r.outsideTolerance) std::printf(" %s;", u.c_str());
         std::printf("\n");
       }
     }

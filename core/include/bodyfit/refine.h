@@ -95,7 +95,7 @@ struct RefinedMeasurement {
   double achieved = 0;  // re-measured on the output mesh with the same engine
   double error = 0;     // achieved − target
   double tolerance = 0;
-  bool met = false;  // |error| ≤ tolerance
+  bool withinTolerance = false;  // |error| ≤ tolerance (the solver's, not the ISO allowance)
 };
 
 enum class RefineStop {
@@ -125,11 +125,11 @@ struct Refinement {
   std::vector<RefinedMeasurement> requested;  // in request order
   std::vector<double> values;                 // every measurement on the output, definition order
   int iterations = 0;                         // outer iterations that took a step
-  bool converged = false;
+  bool allWithinTolerance = false;            // every request withinTolerance (stop kConverged)
   RefineStop stop = RefineStop::kIterationLimit;
   bool displacementCapped = false;  // the trust region (maxDisplacementMm) cut a step
-  // One line per requested measurement not met: "waist_circumference: 1796.2 mm short of 2700.0".
-  std::vector<std::string> unmet;
+  // One line per request outside its tolerance: "waist_circumference: 1796.2 mm short of 2700.0".
+  std::vector<std::string> outsideTolerance;
   // Largest |error| / tolerance before each outer iteration and at the end.
   std::vector<double> worstErrorHistory;
   DisplacementStats displacement;
@@ -161,7 +161,7 @@ class Refiner {
   // Refines `start` (the template's topology) towards `targets`; measurements not named stay
   // free. InvalidArgument for a bad body, an unknown or repeated index, or a target that is not
   // finite and positive; errors of the measurement engine on `start` (NoIntersection) pass
-  // through. Everything after that is a result: unmet targets, stops and caps are flags, and the
+  // through. Everything after that is a result: missed targets, stops and caps are flags, and the
   // mesh is always finite. Thread-safe: the Refiner is immutable.
   Result<Refinement> refine(const Mesh& start, const std::vector<RefineTarget>& targets,
                             const RefineOptions& options = {}) const;

@@ -448,7 +448,7 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
       Result<Refinement> refined = solve(targets);
       // Fallback 1.
       if (t.retryWithoutUnmet && refined.isOk() && refined.value().stop != RefineStop::kCancelled &&
-          !refined.value().converged && targets.size() > 1) {
+          !refined.value().allWithinTolerance && targets.size() > 1) {
         const std::vector<RefineTarget> fewer = withoutUnmet(impl, refined.value());
         if (!fewer.empty() && fewer.size() < targets.size()) {
           auto second = solve(fewer);

@@ -721,7 +721,7 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
   out.stop = solved.stop;
   out.displacementCapped = solved.capped;
   out.worstErrorHistory = std::move(solved.history);
-  out.converged = true;
+  out.allWithinTolerance = true;
   for (const Request& r : requests) {
     RefinedMeasurement rm;
     rm.measurement = r.index;
@@ -731,12 +731,13 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
     rm.achieved = out.values[r.index];
     rm.error = rm.achieved - rm.target;
     rm.tolerance = r.tolerance;
-    rm.met = std::abs(rm.error) <= r.tolerance;
-    if (!rm.met) {
-      out.converged = false;
+    rm.withinTolerance = std::abs(rm.error) <= r.tolerance;
+    if (!rm.withinTolerance) {
+      out.allWithinTolerance = false;
       const char* unit = r.kind == MeasurementKind::kVolume ? " kg" : " mm";
-      out.unmet.push_back(rm.name + ": " + formatValue(std::abs(rm.error)) + unit +
-                          (rm.error < 0 ? " short of " : " over ") + formatValue(rm.target) + unit);
+      out.outsideTolerance.push_back(rm.name + ": " + formatValue(std::abs(rm.error)) + unit +
+                                     (rm.error < 0 ? " short of " : " over ") +
+                                     formatValue(rm.target) + unit);
     }
     out.requested.push_back(std::move(rm));
   }
