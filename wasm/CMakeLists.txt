@@ -2,17 +2,15 @@
 # workers (TOOLCHAIN.md: -sEXPORT_ES6 with a node environment is broken, so node tests pass
 # wasmBinary and run this very file).
 #
-# Exceptions: LBFGSpp (stage 1's L-BFGS solver) reports line-search trouble by throwing and
-# estimate.cpp catches it, so the module needs C++ exception catching; without it a throw would
-# unwind straight into JS as a bare number. Measured here (node 20, female model, three inputs,
-# process CPU time, medians on a shared 2-core machine): native wasm exception handling
-# (-fwasm-exceptions) 627 KB raw / 221 KB gzip, full estimates 18-22 / 26-28 / 37-38 ms (min);
-# emscripten's JS-based catching (-fexceptions: every call that may throw goes through a JS
-# invoke_* trampoline) 765 KB / 240 KB gzip (+14 KB of .mjs), 20-22 / 31 / 39-42 ms. So wasm EH
-# (Chromium 95+, Firefox 100+, Safari 15.2+, node 17+). BODYFIT_WASM_EH: wasm | js | none.
+# No C++ exceptions: the core reports every failure as a Status (nlohmann::json is used through
+# its non-throwing calls), and nothing in it throws or catches. -fno-exceptions makes that a
+# compile error, not a convention; what a library would still throw (std::bad_alloc when memory
+# runs out) aborts the module, as an uncaught exception did before. Until stage 1's comparison
+# solver (LBFGSpp, which throws on line-search trouble) left the core, the module was built with
+# wasm exception handling (-fwasm-exceptions).
+#
 # SIMD: -msimd128 lets LLVM auto-vectorise plain loops (Eigen 3.4 has no wasm SIMD kernels):
 # full estimates ~15-20 % faster (21-24 / 34-37 / 46-48 ms without), for +34 KB raw / +11 KB gzip.
-set(BODYFIT_WASM_EH "wasm" CACHE STRING "C++ exceptions in the wasm module: wasm | js | none")
 option(BODYFIT_WASM_SIMD "Build the wasm module with -msimd128" ON)
 # Where bodyfit_core.mjs/.wasm go: the package's dist/ (other folders for comparison builds).
 set(BODYFIT_WASM_OUT_DIR "${CMAKE_CURRENT_SOURCE_DIR}/dist" CACHE PATH "Output folder")
@@ -21,14 +19,7 @@ set(BODYFIT_WASM_OUT_DIR "${CMAKE_CURRENT_SOURCE_DIR}/dist" CACHE PATH "Output f
 # for V8 to compile on a first load): estimates ran 9-15x slower (linear 9 ms, full 220-380 ms
 # against 1 and 12-26 ms in node), Eigen's kernels without their inlining. So -O3.
 set(BODYFIT_WASM_OPT "-O3" CACHE STRING "Optimisation level of the wasm module (-O3, -O2, -Os)")
-set(wasm_flags ${BODYFIT_WASM_OPT})
-if(BODYFIT_WASM_EH STREQUAL "wasm")
-  list(APPEND wasm_flags -fwasm-exceptions)
-elseif(BODYFIT_WASM_EH STREQUAL "js")
-  list(APPEND wasm_flags -fexceptions)
-elseif(NOT BODYFIT_WASM_EH STREQUAL "none")
-  message(FATAL_ERROR "BODYFIT_WASM_EH must be wasm, js or none, not '${BODYFIT_WASM_EH}'")
-endif()
+set(wasm_flags ${BODYFIT_WASM_OPT} -fno-exceptions)
 if(BODYFIT_WASM_SIMD)
   list(APPEND wasm_flags -msimd128)
 endif()
@@ -39,7 +30,7 @@ set_target_properties(bodyfit_wasm PROPERTIES
   OUTPUT_NAME bodyfit_core
   SUFFIX ".mjs"
   RUNTIME_OUTPUT_DIRECTORY "${BODYFIT_WASM_OUT_DIR}")
-# Compile and link with the same flags: exception handling must be on in both.
+# Compile and link with the same flags.
 target_compile_options(bodyfit_wasm PRIVATE ${wasm_flags})
 target_compile_options(bodyfit_core PRIVATE ${wasm_flags})
 # Binaryen's -O3 inlines every function that has one caller, whatever its size, and it does not
