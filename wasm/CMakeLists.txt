@@ -7,7 +7,8 @@
 # compile error, not a convention; what a library would still throw (std::bad_alloc when memory
 # runs out) aborts the module, as an uncaught exception did before. Until stage 1's comparison
 # solver (LBFGSpp, which throws on line-search trouble) left the core, the module was built with
-# wasm exception handling (-fwasm-exceptions).
+# wasm exception handling (-fwasm-exceptions). Removing those solvers and exceptions together took
+# the module from 699,575 to 584,918 bytes (gzip -9: 249,043 to 214,664); the .mjs is unchanged.
 #
 # SIMD: -msimd128 lets LLVM auto-vectorise plain loops (Eigen 3.4 has no wasm SIMD kernels):
 # full estimates ~15-20 % faster (21-24 / 34-37 / 46-48 ms without), for +34 KB raw / +11 KB gzip.
