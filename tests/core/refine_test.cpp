@@ -1,6 +1,5 @@
 // Stage 2 (bodyfit/refine.h) on MakeHuman bodies: fidelity after re-measuring, smoothness and
-// locality of the change, free measurements staying free, impossible requests, early stops, and
-// the paper's L-BFGS formulation.
+// locality of the change, free measurements staying free, impossible requests and early stops.
 #include "bodyfit/refine.h"
 
 #include <gtest/gtest.h>
@@ -12,7 +11,6 @@
 
 #include "bodyfit/halfedge.h"
 #include "core/basis_fixture.h"
-#include "fit/refine_internal.h"
 #include "io/file_io.h"
 
 namespace bodyfit {
@@ -248,7 +246,7 @@ TEST(Refine, RejectsBadArguments) {
   // Nothing requested: the start, unchanged and converged.
   auto none = refiner().refine(body, {});
   ASSERT_TRUE(none.isOk());
-  EXPECT_TRUE(none.value().converged);
+  EXPECT_TRUE(none.value().allWithinTolerance);
   EXPECT_EQ(none.value().mesh.positions, body.positions);
 }
 
@@ -261,9 +259,9 @@ TEST(Refine, WaistUpHipDownStatureHeldOnSixBodies) {
     ASSERT_TRUE(r.isOk()) << r.status().toString();
     const Refinement& out = r.value();
     print(label, out);
-    EXPECT_TRUE(out.converged) << label;
+    EXPECT_TRUE(out.allWithinTolerance) << label;
     EXPECT_EQ(out.stop, RefineStop::kConverged) << label;
-    EXPECT_TRUE(out.unmet.empty()) << label;
+    EXPECT_TRUE(out.outsideTolerance.empty()) << label;
     EXPECT_LE(out.iterations, 3) << label;
     EXPECT_TRUE(finiteMesh(out.mesh)) << label;
     expectFidelity(out, targets, label);
@@ -285,8 +283,8 @@ TEST(Refine, AllMeasurementsMovedOnSixBodies) {
     ASSERT_TRUE(r.isOk()) << r.status().toString();
     const Refinement& out = r.value();
     print(label, out);
-    for (const std::string& u : out.unmet) std::printf("    unmet %s\n", u.c_str());
-    EXPECT_TRUE(out.converged) << label;
+    for (const std::string& u : out.outsideTolerance) std::printf("    unmet %s\n", u.c_str());
+    EXPECT_TRUE(out.allWithinTolerance) << label;
     EXPECT_TRUE(finiteMesh(out.mesh)) << label;
     expectFidelity(out, targets, label);
     expectSmooth(body, out, 2.0, label);
@@ -300,7 +298,7 @@ TEST(Refine, UnrequestedMeasurementsStayFree) {
   // Only the waist: the hip below it follows the smooth change, it is not held.
   auto alone = refiner().refine(body, {{waist, v[waist] + 60}});
   ASSERT_TRUE(alone.isOk());
-  ASSERT_TRUE(alone.value().converged);
+  ASSERT_TRUE(alone.value().allWithinTolerance);
   ASSERT_EQ(alone.value().requested.size(), 1u);
   const double hipMoved = alone.value().values[hip] - v[hip];
   std::printf("  waist +60 alone moves the hip by %.2f mm\n", hipMoved);
@@ -308,7 +306,7 @@ TEST(Refine, UnrequestedMeasurementsStayFree) {
   // Asked to hold it, it holds.
   auto held = refiner().refine(body, {{waist, v[waist] + 60}, {hip, v[hip]}});
   ASSERT_TRUE(held.isOk());
-  EXPECT_TRUE(held.value().converged);
+  EXPECT_TRUE(held.value().allWithinTolerance);
   EXPECT_NEAR(held.value().values[hip], v[hip], 0.5);
 }
 
@@ -320,16 +318,17 @@ TEST(Refine, ImpossibleRequestIsReportedNotForced) {
   ASSERT_TRUE(r.isOk()) << r.status().toString();
   const Refinement& out = r.value();
   print("waist x3", out);
-  EXPECT_FALSE(out.converged);
+  EXPECT_FALSE(out.allWithinTolerance);
   EXPECT_NE(out.stop, RefineStop::kConverged);
   EXPECT_TRUE(out.displacementCapped);
   EXPECT_TRUE(finiteMesh(out.mesh));
   EXPECT_LE(out.displacement.maxMm, RefineOptions().maxDisplacementMm + 1e-3);
-  ASSERT_FALSE(out.unmet.empty());
-  EXPECT_NE(out.unmet.front().find("waist_circumference"), std::string::npos) << out.unmet.front();
-  for (const std::string& u : out.unmet) std::printf("    unmet %s\n", u.c_str());
+  ASSERT_FALSE(out.outsideTolerance.empty());
+  EXPECT_NE(out.outsideTolerance.front().find("waist_circumference"), std::string::npos)
+      << out.outsideTolerance.front();
+  for (const std::string& u : out.outsideTolerance) std::printf("    unmet %s\n", u.c_str());
   ASSERT_EQ(out.requested.size(), 2u);
-  EXPECT_FALSE(out.requested[0].met);
+  EXPECT_FALSE(out.requested[0].withinTolerance);
   EXPECT_GT(out.requested[0].achieved, v[waist] + 100);  // it went as far as it was allowed
   EXPECT_LT(out.requested[0].error, -100);
 }
@@ -344,8 +343,8 @@ TEST(Refine, CancelAndTimeBudgetStopEarly) {
   ASSERT_TRUE(c.isOk());
   EXPECT_EQ(c.value().stop, RefineStop::kCancelled);
   EXPECT_EQ(c.value().iterations, 1);
-  EXPECT_FALSE(c.value().converged);
-  EXPECT_FALSE(c.value().unmet.empty());
+  EXPECT_FALSE(c.value().allWithinTolerance);
+  EXPECT_FALSE(c.value().outsideTolerance.empty());
   EXPECT_TRUE(finiteMesh(c.value().mesh));
   EXPECT_NE(c.value().mesh.positions, body.positions);  // the iteration it ran is kept
 
@@ -355,104 +354,27 @@ TEST(Refine, CancelAndTimeBudgetStopEarly) {
   ASSERT_TRUE(t.isOk());
   EXPECT_EQ(t.value().stop, RefineStop::kTimeBudget);
   EXPECT_EQ(t.value().iterations, 0);
-  EXPECT_FALSE(t.value().converged);
+  EXPECT_FALSE(t.value().allWithinTolerance);
   EXPECT_EQ(t.value().mesh.positions, body.positions);
 }
 
 TEST(Refine, InnerStepsAndFreshJacobiansAlsoConverge) {
   const Mesh& body = bodies()[0];
   const auto targets = waistHipCase(body);
-  for (int variant = 0; variant < 3; ++variant) {
+  for (int variant = 0; variant < 2; ++variant) {
     RefineOptions o;
     o.innerSteps = variant == 0 ? 2 : 1;
     o.reuseJacobian = variant != 1;
-    o.linearisePlanes = variant == 2;
     auto r = refiner().refine(body, targets, o);
     ASSERT_TRUE(r.isOk());
     print("variant " + std::to_string(variant), r.value());
-    EXPECT_TRUE(r.value().converged) << variant;
+    EXPECT_TRUE(r.value().allWithinTolerance) << variant;
     expectFidelity(r.value(), targets, "variant " + std::to_string(variant));
   }
 }
 
-// The re-cut girth's derivative (refine_girth.cpp) against central differences of the function
-// it differentiates: the hull's edges cut by the plane the landmarks place, membership frozen.
-TEST(Refine, RecutGirthDerivativeMatchesFiniteDifferences) {
-  const MeasurementSet& set = measurer().definitions();
-  for (std::size_t b : {0u, 5u}) {
-    const Mesh& body = bodies()[b];
-    auto measured = measurer().measureDetailed(body, true, true);
-    ASSERT_TRUE(measured.isOk());
-    auto topology = HalfedgeMesh::build(body);
-    ASSERT_TRUE(topology.isOk());
-    std::mt19937 rng(3);
-    std::normal_distribution<double> normal;
-    for (std::size_t i = 0; i < set.measurements.size(); ++i) {
-      const MeasurementDefinition& m = set.measurements[i];
-      if (m.kind != MeasurementKind::kGirth) continue;
-      const auto hull =
-          refine_detail::hullCutPoints(topology.value(), body, measured.value()[i].explain);
-      EXPECT_NEAR(refine_detail::planeFollowingPerimeter(set, m, body, hull),
-                  measured.value()[i].value, 1e-6)
-          << m.name;
-      SparseGradient g = measured.value()[i].gradient;
-      ASSERT_TRUE(refine_detail::addPlaneMotion(set, m, body, hull, g)) << m.name;
-      std::vector<Eigen::Vector3d> dir(body.vertexCount());
-      for (auto& d : dir) d = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
-      double analytic = 0;
-      for (std::size_t q = 0; q < g.vertices.size(); ++q)
-        analytic += g.d[q].dot(dir[g.vertices[q]]);
-      // Positions are float: a step of 0.02 mm is well above their rounding, and small enough
-      // for the curvature of random per-vertex moves.
-      // Where a cut edge lies nearly in the plane (α's denominator small) the function curves
-      // sharply and 0.02 mm is too coarse: then the difference at a quarter of the step must
-      // agree instead (chest_circumference on body 5 of the basis with head sliders: 3.17 at
-      // 0.02 mm against 1.02 analytic).
-      auto centralDifference = [&](double h) {
-        Mesh plus = body, minus = body;
-        for (std::size_t v = 0; v < body.vertexCount(); ++v) {
-          plus.setVertex(v, body.vertex(v) + h * dir[v]);
-          minus.setVertex(v, body.vertex(v) - h * dir[v]);
-        }
-        return (refine_detail::planeFollowingPerimeter(set, m, plus, hull) -
-                refine_detail::planeFollowingPerimeter(set, m, minus, hull)) /
-               (2 * h);
-      };
-      const double fd = centralDifference(0.02);
-      const bool coarseAgrees = std::abs(analytic - fd) <= 0.03 * std::abs(fd) + 0.02;
-      const double fine = coarseAgrees ? fd : centralDifference(0.005);
-      EXPECT_NEAR(analytic, fine, 0.03 * std::abs(fine) + 0.02)
-          << m.name << " on body " << b << " (0.02 mm step: " << fd << ")";
-    }
-  }
-}
-
-TEST(Refine, PaperLbfgsReducesTheError) {
-  const Mesh& body = bodies()[0];
-  const auto targets = waistHipCase(body);
-  RefineOptions o;
-  o.method = RefineMethod::kPaperLbfgs;
-  o.lambda = 0.1;
-  o.maxOuterIterations = 2;
-  o.lbfgsIterations = 200;
-  auto r = refiner().refine(body, targets, o);
-  ASSERT_TRUE(r.isOk()) << r.status().toString();
-  const Refinement& out = r.value();
-  print("paper l=0.1", out);
-  EXPECT_TRUE(finiteMesh(out.mesh));
-  EXPECT_EQ(out.iterations, 2);
-  ASSERT_EQ(out.worstErrorHistory.size(), 3u);
-  // 60 mm asked of the waist: well under half of it is left (docs/stage2.md §1: this formulation
-  // needs thousands of iterations for 1 mm, so no more is asked here).
-  EXPECT_LT(out.worstErrorHistory.back(), 0.4 * out.worstErrorHistory.front());
-  for (const RefinedMeasurement& m : out.requested)
-    EXPECT_LT(std::abs(m.error), std::abs(m.target - m.start) + 0.5) << m.name;
-  EXPECT_NEAR(out.values[index("stature")], valuesOf(body)[index("stature")], 1.0);
-}
-
 // docs/stage2.md's trade-off table, regenerated with
 //   bodyfit_tests --gtest_also_run_disabled_tests --gtest_filter='RefineReport.*'
-// (a minute or two: the paper's formulation takes seconds per body).
 struct Row {
   std::string name;
   double meanErr = 0, maxErr = 0, maxKg = 0, meanDisp = 0, maxDisp = 0, lap = 0, edge = 0;
@@ -517,25 +439,7 @@ TEST(RefineReport, DISABLED_TradeoffTable) {
   RefineOptions fresh;
   fresh.reuseJacobian = false;
   variants.push_back({"GN, relinearised every iteration", fresh, &refiner()});
-  RefineOptions planes;
-  planes.linearisePlanes = true;
-  variants.push_back({"GN, re-cut derivative (linearisePlanes)", planes, &refiner()});
   variants.push_back({"GN, μ = 1e-2 (stage2.md §1)", RefineOptions(), &spec});
-  for (double lambda : {0.5, 0.1, 0.01}) {
-    RefineOptions o;
-    o.method = RefineMethod::kPaperLbfgs;
-    o.lambda = lambda;
-    o.maxOuterIterations = 3;
-    char name[64];
-    std::snprintf(name, sizeof name, "paper L-BFGS, λ = %g", lambda);
-    variants.push_back({name, o, &refiner()});
-  }
-  RefineOptions normalised;
-  normalised.method = RefineMethod::kPaperLbfgs;
-  normalised.lambda = 1e-7;
-  normalised.normalizeSegments = true;
-  normalised.maxOuterIterations = 3;
-  variants.push_back({"paper L-BFGS, l_t⁴-normalised, λ = 1e-7", normalised, &refiner()});
 
   for (int c = 0; c < 2; ++c) {
     std::printf("\n%s, default body + 5 random bodies\n\n",
@@ -547,8 +451,6 @@ TEST(RefineReport, DISABLED_TradeoffTable) {
         c == 1 ? " max mass err kg |" : "");
     std::printf("|---|---|---|%s---|---|---|---|---|---|---|\n", c == 1 ? "---|" : "");
     for (const Variant& v : variants) {
-      if (c == 1 && v.options.method == RefineMethod::kPaperLbfgs && v.options.lambda > 0.2)
-        continue;  // seconds per body, and far off already on the small case
       Row row;
       row.name = v.name;
       for (std::size_t b = 0; b < bodies().size(); ++b) {
@@ -570,11 +472,11 @@ TEST(RefineReport, DISABLED_TradeoffTable) {
     for (int c = 0; c < 2; ++c) {
       const auto targets = c == 0 ? waistHipCase(body) : allMovedCase(body, 200 + seed);
       const Refinement r = refiner().refine(body, targets).value();
-      ++histogram[r.converged ? r.iterations : 9];
+      ++histogram[r.allWithinTolerance ? r.iterations : 9];
       ms[c].push_back(r.totalMs);
-      if (!r.converged) {
+      if (!r.allWithinTolerance) {
         std::printf("  seed %u case %d: %s;", seed, c, refineStopName(r.stop));
-        for (const std::string& u : r.unmet) std::printf(" %s;", u.c_str());
+        for (const std::string& u : r.outsideTolerance) std::printf(" %s;", u.c_str());
         std::printf("\n");
       }
     }

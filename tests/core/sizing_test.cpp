@@ -444,6 +444,18 @@ TEST(Recommend, IsDeterministicAndRejectsBadRequests) {
   const SizingModel male = makeModel({{"chest_circumference", 1000, 60, true}}, {1}, "male");
   EXPECT_EQ(recommendSize(male, parse(kChestChart, male), {}).status().code(),
             ErrorCode::kInvalidArgument);
+  // A chart parsed against a richer catalogue, used with a model that lacks one of its zones.
+  const SizingModel both =
+      makeModel({{"chest_circumference", 900, 40, true}, {"hip_circumference", 980, 45, true}},
+                {1, 0.7, 0.7, 1});
+  std::string withHip = kChestChart;
+  const std::string primary = "\"role\": \"primary\"}]";
+  withHip.replace(withHip.find(primary), primary.size(),
+                  "\"role\": \"primary\"}, {\"measurement\": \"hip_circumference\", "
+                  "\"role\": \"secondary\"}]");
+  const SizeChart hipChart = parse(withHip, both);
+  EXPECT_EQ(recommendSize(model, hipChart, chestAt(880)).status().message(),
+            "the chart's dimension 'hip_circumference' is not a measurement of the sizing model");
   EXPECT_EQ(parseFitPreference("snug").status().message(),
             "fit preference 'snug' is not one of tight, regular, loose");
 }

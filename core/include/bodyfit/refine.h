@@ -2,14 +2,11 @@
 // measurements, going beyond the space the shape model spans, with a smoothness prior on the
 // displacement from the start mesh.
 //
-// Two solvers (docs/stage2.md):
-//   kConstrainedGaussNewton (default)  minimum-energy displacement Δ = X − X_start in the metric
-//       A = 4L + 2μI + 2βLᵀL (L the uniform graph Laplacian), with the requested measurements as
-//       (slightly damped) constraints, solved by Gauss–Newton / SQP steps. A is factored once per
-//       topology, in Refiner::create.
-//   kPaperLbfgs  the paper's E = (1 − λ)E_m + λE_s (squared-length segment energy plus the
-//       membrane energy of Δ) minimised by L-BFGS over all 3V coordinates; kept for comparison.
-// Both re-cut the girth planes and rebuild the hulls between outer iterations.
+// The solver (docs/stage2.md): the minimum-energy displacement
+// Δ = X − X_start in the metric A = 4L + 2μI + 2βLᵀL (L the uniform graph Laplacian), with the
+// requested measurements as (slightly damped) constraints, solved by Gauss–Newton / SQP steps. A
+// is factored once per topology, in Refiner::create. The girth planes are re-cut and the hulls
+// rebuilt between outer iterations.
 //
 // Units: millimetres; body_mass in kilograms.
 #pragma once
@@ -45,8 +42,6 @@ struct RefinerOptions {
   double floorBandMm = 5;
 };
 
-enum class RefineMethod { kConstrainedGaussNewton, kPaperLbfgs };
-
 // One requested measurement: an index into the Measurer's definitions and the value wanted (mm,
 // kg for body_mass).
 struct RefineTarget {
@@ -55,7 +50,6 @@ struct RefineTarget {
 };
 
 struct RefineOptions {
-  RefineMethod method = RefineMethod::kConstrainedGaussNewton;
   // Outer iterations: each one re-measures (re-cuts the girths) and takes a step. The run stops
   // as soon as every requested measurement is within its tolerance, so the cap only costs time
   // on hard requests (docs/stage2.md: 3 leaves 20 of 60 test cases short of 0.5 mm, 8 leaves 4).
@@ -68,7 +62,6 @@ struct RefineOptions {
   double timeBudgetMs = 0;
   std::function<bool()> cancel;
 
-  // --- Constrained Gauss–Newton ---
   // GN steps per outer iteration on the frozen cut (1 or 2). The second reuses the first's
   // factorised constraint block; more than one is rarely worth it (stage2.md §1: re-cut).
   int innerSteps = 1;
@@ -77,12 +70,6 @@ struct RefineOptions {
   // re-measured on a re-cut mesh every time, so the fixed point is the same; each later iteration
   // costs one backward solve instead of m forward solves and one backward solve.
   bool reuseJacobian = true;
-  // Use the derivative of the re-cut girth (hull membership frozen; the cut points slide along
-  // their edges and the plane follows its landmarks) instead of the engine's frozen-cut gradient.
-  // Exact to first order, yet measured worse (docs/stage2.md): the least-energy step then moves
-  // landmarks and slides cut points where the body tapers instead of reshaping it. Off; kept for
-  // comparison.
-  bool linearisePlanes = false;
   // Levenberg–Marquardt damping ρ, relative to the diagonal of the constraint block:
   // (G + ρ·diag G) δz = b − G z. Keeps near-dependent or inconsistent requests finite; applied
   // to the change of multipliers, so it slows convergence slightly but leaves no bias.
@@ -97,13 +84,6 @@ struct RefineOptions {
   // merit so far (non-monotone; 1 is a plain monotone line search). The best iterate is what is
   // returned.
   double meritIncrease = 10;
-
-  // --- The paper's L-BFGS formulation ---
-  double lambda = 0.1;             // E = (1 − λ)E_m + λE_s
-  bool normalizeSegments = false;  // divide each segment term by l_t⁴ (relative error)
-  int lbfgsIterations = 1000;      // per outer iteration
-  // body_mass enters E_m as one "segment" of length massScaleMmPerKg × mass.
-  double massScaleMmPerKg = 10;
 };
 
 // One requested measurement after refinement.
@@ -115,7 +95,7 @@ struct RefinedMeasurement {
   double achieved = 0;  // re-measured on the output mesh with the same engine
   double error = 0;     // achieved − target
   double tolerance = 0;
-  bool met = false;  // |error| ≤ tolerance
+  bool withinTolerance = false;  // |error| ≤ tolerance (the solver's, not the ISO allowance)
 };
 
 enum class RefineStop {
@@ -145,11 +125,11 @@ struct Refinement {
   std::vector<RefinedMeasurement> requested;  // in request order
   std::vector<double> values;                 // every measurement on the output, definition order
   int iterations = 0;                         // outer iterations that took a step
-  bool converged = false;
+  bool allWithinTolerance = false;            // every request withinTolerance (stop kConverged)
   RefineStop stop = RefineStop::kIterationLimit;
   bool displacementCapped = false;  // the trust region (maxDisplacementMm) cut a step
-  // One line per requested measurement not met: "waist_circumference: 1796.2 mm short of 2700.0".
-  std::vector<std::string> unmet;
+  // One line per request outside its tolerance: "waist_circumference: 1796.2 mm short of 2700.0".
+  std::vector<std::string> outsideTolerance;
   // Largest |error| / tolerance before each outer iteration and at the end.
   std::vector<double> worstErrorHistory;
   DisplacementStats displacement;
@@ -181,7 +161,7 @@ class Refiner {
   // Refines `start` (the template's topology) towards `targets`; measurements not named stay
   // free. InvalidArgument for a bad body, an unknown or repeated index, or a target that is not
   // finite and positive; errors of the measurement engine on `start` (NoIntersection) pass
-  // through. Everything after that is a result: unmet targets, stops and caps are flags, and the
+  // through. Everything after that is a result: missed targets, stops and caps are flags, and the
   // mesh is always finite. Thread-safe: the Refiner is immutable.
   Result<Refinement> refine(const Mesh& start, const std::vector<RefineTarget>& targets,
                             const RefineOptions& options = {}) const;

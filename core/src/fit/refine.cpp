@@ -117,9 +117,9 @@ bool outerLoopDone(int iteration, const std::vector<Request>& requests,
 }
 
 Result<std::vector<MeasurementResult>> Timed::measure(const Measurer& m, const Mesh& body,
-                                                      bool gradients, bool explain) {
+                                                      bool gradients) {
   Clock clock;
-  auto r = m.measureDetailed(body, gradients, explain);
+  auto r = m.measureDetailed(body, gradients, false);
   measureMs += clock.ms();
   return r;
 }
@@ -308,24 +308,6 @@ class Linearisation {
   Eigen::MatrixXd G_;
 };
 
-// The constraint rows at `body`: the engine's gradients, plus the motion of each girth's plane
-// when asked (refine_girth.cpp; needs `measured` with explain).
-std::vector<SparseGradient> constraintRows(const Refiner::Impl& f, const Mesh& body,
-                                           const std::vector<Request>& requests,
-                                           const std::vector<MeasurementResult>& measured,
-                                           bool planes) {
-  const MeasurementSet& set = f.measurer.definitions();
-  std::vector<SparseGradient> rows;
-  rows.reserve(requests.size());
-  for (const Request& r : requests) {
-    rows.push_back(measured[r.index].gradient);
-    if (planes && r.kind == MeasurementKind::kGirth && !measured[r.index].explain.points.empty())
-      addPlaneMotion(set, set.measurements[r.index], body,
-                     hullCutPoints(f.topology, body, measured[r.index].explain), rows.back());
-  }
-  return rows;
-}
-
 // The factor that scales Δ so no vertex moves further than `cap` (1 when none does).
 double capScale(const std::vector<double>& delta, double cap) {
   double worst2 = 0;
@@ -344,15 +326,6 @@ Eigen::VectorXd residuals(const std::vector<Request>& requests, const std::vecto
 }
 
 }  // namespace
-
-// Whether a fresh linearisation needs the engine's explain output (the hulls of the girths).
-bool wantsExplain(const std::vector<Request>& requests, const RefineOptions& options) {
-  if (options.method != RefineMethod::kConstrainedGaussNewton || !options.linearisePlanes)
-    return false;
-  for (const Request& r : requests)
-    if (r.kind == MeasurementKind::kGirth) return true;
-  return false;
-}
 
 SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
                                std::vector<MeasurementResult> startMeasured,
@@ -379,7 +352,6 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
   std::vector<double> bestValues = values;
   std::unique_ptr<Linearisation> lin;
   Eigen::VectorXd z = Eigen::VectorXd::Zero(requests.size());
-  const bool explain = wantsExplain(requests, options);
 
   auto meshOf = [&](const std::vector<double>& dd) {
     for (std::size_t i = 0; i < size; ++i) x[i] = x0[i] + dd[i];
@@ -395,7 +367,7 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
       // halvings) failed: then the first linearisation no longer describes the body.
       const bool fresh = !lin || !options.reuseJacobian || attempt > 0;
       if (fresh && !haveGradients) {
-        auto again = timed.measure(impl.measurer, current, true, explain);
+        auto again = timed.measure(impl.measurer, current, true);
         if (!again.isOk()) break;
         measured = std::move(again).value();
         haveGradients = true;
@@ -408,9 +380,9 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
         // the change of multipliers so the damping costs no bias at the fixed point.
         std::vector<double> measuredDelta = positionsOf(current);  // what the engine saw
         for (std::size_t i = 0; i < size; ++i) measuredDelta[i] -= x0[i];
-        lin = std::make_unique<Linearisation>(
-            impl, requests,
-            constraintRows(impl, current, requests, measured, options.linearisePlanes), work);
+        std::vector<SparseGradient> rows;
+        for (const Request& r : requests) rows.push_back(measured[r.index].gradient);
+        lin = std::make_unique<Linearisation>(impl, requests, std::move(rows), work);
         zNew = z + lin->solveBlock(
                        lin->apply(measuredDelta) + residuals(requests, values) - lin->block() * z,
                        options.damping);
@@ -438,7 +410,7 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
       // point, so it corrects the nonlinearity of the segment lengths, never the cut itself.
       for (int inner = 1; inner < options.innerSteps; ++inner) {
         const Mesh next = meshOf(deltaNew);
-        auto plain = timed.measure(impl.measurer, next, false, false);
+        auto plain = timed.measure(impl.measurer, next, false);
         if (!plain.isOk()) break;
         std::vector<double> frozen = valuesOf(plain.value());
         bool ok = true;
@@ -471,7 +443,7 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
         for (std::size_t i = 0; i < size; ++i)
           deltaTry[i] = delta[i] + fraction * (deltaNew[i] - delta[i]);
         Mesh next = meshOf(deltaTry);
-        auto remeasured = timed.measure(impl.measurer, next, gradients, gradients && explain);
+        auto remeasured = timed.measure(impl.measurer, next, gradients);
         if (!remeasured.isOk()) {
           failed = true;  // a plane missed the candidate: a shorter step may not
           continue;
@@ -538,7 +510,6 @@ Result<Refiner> Refiner::create(const Mesh& templateMesh, const Measurer& measur
   impl->options = options;
   impl->n = topology.vertexCount();
   impl->neighbours = topology.vertexNeighbours();
-  impl->topology = std::move(topology);
   const int n = static_cast<int>(impl->n);
   for (uint32_t i = 0; i < impl->n; ++i)
     for (uint32_t j : impl->neighbours[i])
@@ -705,11 +676,10 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
       !finitePositive(options.toleranceKg) || !(options.timeBudgetMs >= 0) ||
       options.innerSteps < 1 || options.innerSteps > 2 || options.backtracking < 0 ||
       !std::isfinite(options.damping) || options.damping < 0 ||
-      !finitePositive(options.maxDisplacementMm) || !(options.lambda >= 0 && options.lambda <= 1) ||
-      options.lbfgsIterations < 1 || !finitePositive(options.massScaleMmPerKg))
+      !finitePositive(options.maxDisplacementMm))
     return Status(ErrorCode::kInvalidArgument,
                   "refine options out of range (iterations >= 0, tolerances and the displacement "
-                  "cap > 0, innerSteps 1 or 2, damping >= 0, lambda in [0, 1])");
+                  "cap > 0, innerSteps 1 or 2, damping >= 0)");
   std::vector<Request> requests;
   std::set<int> seen;
   for (const RefineTarget& t : targets) {
@@ -735,18 +705,14 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
                   "start body has " + std::to_string(start.vertexCount()) +
                       " vertices; the refiner's template has " + std::to_string(f.n));
 
-  const bool gn = options.method == RefineMethod::kConstrainedGaussNewton;
   refine_detail::Timed timed;
   BODYFIT_ASSIGN_OR_RETURN(std::vector<MeasurementResult> startMeasured,
-                           timed.measure(f.measurer, start, gn && !requests.empty(),
-                                         refine_detail::wantsExplain(requests, options)));
+                           timed.measure(f.measurer, start, !requests.empty()));
   std::vector<double> startValues(startMeasured.size());
   for (std::size_t i = 0; i < startMeasured.size(); ++i) startValues[i] = startMeasured[i].value;
 
-  SolverOutput solved = gn ? refine_detail::refineGaussNewton(f, start, std::move(startMeasured),
-                                                              requests, options, clock)
-                           : refine_detail::refinePaperLbfgs(f, start, std::move(startMeasured),
-                                                             requests, options, clock);
+  SolverOutput solved = refine_detail::refineGaussNewton(f, start, std::move(startMeasured),
+                                                         requests, options, clock);
 
   Refinement out;
   out.mesh = std::move(solved.mesh);
@@ -755,7 +721,7 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
   out.stop = solved.stop;
   out.displacementCapped = solved.capped;
   out.worstErrorHistory = std::move(solved.history);
-  out.converged = true;
+  out.allWithinTolerance = true;
   for (const Request& r : requests) {
     RefinedMeasurement rm;
     rm.measurement = r.index;
@@ -765,12 +731,13 @@ Result<Refinement> Refiner::refine(const Mesh& start, const std::vector<RefineTa
     rm.achieved = out.values[r.index];
     rm.error = rm.achieved - rm.target;
     rm.tolerance = r.tolerance;
-    rm.met = std::abs(rm.error) <= r.tolerance;
-    if (!rm.met) {
-      out.converged = false;
+    rm.withinTolerance = std::abs(rm.error) <= r.tolerance;
+    if (!rm.withinTolerance) {
+      out.allWithinTolerance = false;
       const char* unit = r.kind == MeasurementKind::kVolume ? " kg" : " mm";
-      out.unmet.push_back(rm.name + ": " + formatValue(std::abs(rm.error)) + unit +
-                          (rm.error < 0 ? " short of " : " over ") + formatValue(rm.target) + unit);
+      out.outsideTolerance.push_back(rm.name + ": " + formatValue(std::abs(rm.error)) + unit +
+                                     (rm.error < 0 ? " short of " : " over ") +
+                                     formatValue(rm.target) + unit);
     }
     out.requested.push_back(std::move(rm));
   }

@@ -1,5 +1,4 @@
-// Shared between the two stage-2 solvers (refine.cpp: constrained Gauss–Newton and the common
-// driver; refine_lbfgs.cpp: the paper's L-BFGS formulation). Private to the core.
+// The Refiner's state and the helpers of its solver (refine.cpp). Private to the core.
 #pragma once
 
 #include <chrono>
@@ -10,7 +9,6 @@
 
 #include "bodyfit/halfedge.h"
 #include "bodyfit/refine.h"
-#include "geometry/plane_cut.h"
 
 namespace bodyfit {
 
@@ -19,7 +17,6 @@ struct Refiner::Impl {
 
   RefinerOptions options;
   Measurer measurer;
-  HalfedgeMesh topology;
   uint32_t n = 0;
   std::vector<std::vector<uint32_t>> neighbours;     // sorted 1-rings
   std::vector<std::pair<uint32_t, uint32_t>> edges;  // undirected, first < second
@@ -79,31 +76,12 @@ bool shouldStop(const RefineOptions& options, const Clock& clock, RefineStop& wh
 struct Timed {
   double measureMs = 0;
   Result<std::vector<MeasurementResult>> measure(const Measurer& m, const Mesh& body,
-                                                 bool gradients, bool explain);
+                                                 bool gradients);
 };
 
-// Whether a fresh Gauss–Newton linearisation needs the engine's explain output (girth hulls).
-bool wantsExplain(const std::vector<Request>& requests, const RefineOptions& options);
-
-// Girth geometry (refine_girth.cpp).
-// The plane the engine cuts girth `m` with on `body` (false for other kinds / missing landmarks).
-bool girthPlaneOf(const MeasurementSet& set, const MeasurementDefinition& m, const Mesh& body,
-                  geometry::Plane& plane);
-// The engine's hull (explain points and plane) as cut edges (a, b, t), by cutting the same plane.
-std::vector<geometry::CutPoint> hullCutPoints(const HalfedgeMesh& topology, const Mesh& body,
-                                              const MeasurementExplain& explain);
-// Appends to `g` the derivative of the girth through the motion of its plane (hull membership
-// frozen); false when it cannot (then `g` is unchanged).
-bool addPlaneMotion(const MeasurementSet& set, const MeasurementDefinition& m, const Mesh& body,
-                    const std::vector<geometry::CutPoint>& hull, SparseGradient& g);
-// The hull's edges cut by the plane the landmarks place on `body`: the function whose gradient
-// is the engine's girth gradient plus addPlaneMotion (tests check one against the other).
-double planeFollowingPerimeter(const MeasurementSet& set, const MeasurementDefinition& m,
-                               const Mesh& body, const std::vector<geometry::CutPoint>& hull);
-
-// The solvers. `start` is checked and `startMeasured` holds its measurements (with gradients for
-// Gauss–Newton). Each returns the final mesh with its values re-measured by the same engine and
-// leaves the bookkeeping (per-measurement report, statistics) to the driver.
+// The solver. `start` is checked and `startMeasured` holds its measurements with gradients. It
+// returns the final mesh with its values re-measured by the same engine and leaves the
+// bookkeeping (per-measurement report, statistics) to the driver.
 struct SolverOutput {
   Mesh mesh;
   std::vector<double> values;
@@ -113,7 +91,7 @@ struct SolverOutput {
   std::vector<double> history;
   double measureMs = 0;
 };
-// The outer loop's stop tests, the same for both solvers: appends the worst error to out.history
+// The outer loop's stop tests: appends the worst error to out.history
 // and returns true, with out.stop set, when every request is met, after maxOuterIterations
 // iterations, or when the time budget is spent or the caller cancelled.
 bool outerLoopDone(int iteration, const std::vector<Request>& requests,
@@ -123,10 +101,6 @@ SolverOutput refineGaussNewton(const Refiner::Impl& impl, const Mesh& start,
                                std::vector<MeasurementResult> startMeasured,
                                const std::vector<Request>& requests, const RefineOptions& options,
                                const Clock& clock);
-SolverOutput refinePaperLbfgs(const Refiner::Impl& impl, const Mesh& start,
-                              std::vector<MeasurementResult> startMeasured,
-                              const std::vector<Request>& requests, const RefineOptions& options,
-                              const Clock& clock);
 
 }  // namespace refine_detail
 }  // namespace bodyfit
