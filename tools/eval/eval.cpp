@@ -8,6 +8,8 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -701,229 +703,333 @@ struct ModelSummary {
   double linearMs = kNaN, pcaMs = kNaN, fullMs = kNaN, totalMs = kNaN;
 };
 
-Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& input,
-                                                           const EvalOptions& options,
-                                                           ModelSummary* summary) {
-  const ShapeModel& model = *input.model;
-  const nlohmann::json provenance = nlohmann::json::parse(model.provenanceJson(), nullptr, false);
-  if (provenance.is_discarded() || !provenance.contains("sex") || !provenance["sex"].is_string())
-    return Status(ErrorCode::kInvalidArgument,
-                  input.path + ": the model's provenance names no sex (female/male)");
-  const std::string sex = provenance["sex"].get<std::string>();
-  summary->sex = sex;
-  auto log = [&](const std::string& s) {
-    if (options.log) options.log(sex + ": " + s);
-  };
-  BODYFIT_ASSIGN_OR_RETURN(Estimator estimator, Estimator::create(model));
-  std::unique_ptr<population::SelfIntersectionChecker> checker;
-  if (options.checkIntersections) {
-    BODYFIT_ASSIGN_OR_RETURN(
-        population::SelfIntersectionChecker c,
-        population::SelfIntersectionChecker::create(model.meanMesh(), model.definitions()));
-    checker = std::make_unique<population::SelfIntersectionChecker>(std::move(c));
+// One model's part of the report as it is written: the JSON object, the Markdown section and the
+// headline figures.
+struct ModelReport {
+  ordered_json json;
+  std::ostringstream md;
+  ModelSummary summary;
+};
+
+// What every part of one model's evaluation reads.
+struct ModelUnderTest {
+  const ModelInput* input = nullptr;
+  const EvalOptions* options = nullptr;
+  nlohmann::json provenance;
+  std::string sex;
+  std::unique_ptr<Estimator> estimator;
+  std::unique_ptr<population::SelfIntersectionChecker> checker;  // null: not checked
+  std::vector<std::string> names;  // the model's measurements, in model order
+
+  const ShapeModel& model() const { return *input->model; }
+  void log(const std::string& line) const {
+    if (options->log) options->log(sex + ": " + line);
   }
-  const std::vector<std::string> names = model.measurementNames();
-  // The given values of one case. A value outside its documented plausible range (estimate.h)
-  // would be refused; the population builder makes a few such bodies (upper_arm_circumference
-  // of 84–148 mm where the arm presses on the chest), so such values are left out and counted.
-  std::size_t outOfRange = 0;
-  std::map<std::string, std::size_t> outOfRangeBy;
-  auto valuesOf = [&](const std::vector<double>& v, const std::vector<std::string>& subset) {
+  std::vector<CaseResult> run(const std::vector<Case>& cases, bool checkIntersections) const {
+    return runCases(*estimator, checkIntersections ? checker.get() : nullptr, cases,
+                    EstimateStages::kFull, options->threads, options->estimate);
+  }
+};
+
+// An empty subset means every measurement.
+bool inSubset(const std::string& name, const std::vector<std::string>& subset) {
+  return subset.empty() || std::find(subset.begin(), subset.end(), name) != subset.end();
+}
+
+// The given values of one case. A value outside its documented plausible range (estimate.h)
+// would be refused; the population builder makes a few such bodies (upper_arm_circumference
+// where the arm presses on the chest), so such values are left out and counted.
+class GivenValues {
+ public:
+  explicit GivenValues(const std::vector<std::string>& names) : names_(names) {}
+
+  MeasurementValues operator()(const std::vector<double>& v,
+                               const std::vector<std::string>& subset) {
     MeasurementValues m;
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      if (!std::isfinite(v[i]) ||
-          !(subset.empty() || std::find(subset.begin(), subset.end(), names[i]) != subset.end()))
-        continue;
-      auto range = plausibleRange(names[i]);
+    for (std::size_t i = 0; i < names_.size(); ++i) {
+      if (!std::isfinite(v[i]) || !inSubset(names_[i], subset)) continue;
+      auto range = plausibleRange(names_[i]);
       if (range.isOk() && (v[i] < range.value().min || v[i] > range.value().max)) {
-        ++outOfRange;
-        ++outOfRangeBy[names[i]];
+        ++leftOut_[names_[i]];
         continue;
       }
-      m[names[i]] = v[i];
+      m[names_[i]] = v[i];
     }
     return m;
-  };
-
-  ordered_json j;
-  std::ostringstream md;
-  md << "## " << sex << " (`" << input.path << "`)\n\n"
-     << "K = " << model.components() << " components, " << model.trainingBodies()
-     << " training bodies, " << model.vertexCount() << " vertices.\n\n";
-  j["model"] = input.path;
-  j["sex"] = sex;
-  j["components"] = model.components();
-  j["training_bodies"] = model.trainingBodies();
-
-  // Held-out population bodies.
-  BODYFIT_ASSIGN_OR_RETURN(HeldOut held,
-                           heldOutBodies(model, sex, provenance, input.path, options));
-  if (!held.bodies.empty()) {
-    log("held-out: " + std::to_string(held.bodies.size()) + " bodies");
-    BODYFIT_ASSIGN_OR_RETURN(Measurer measurer,
-                             Measurer::create(model.meanMesh(), model.definitions()));
-    std::vector<std::vector<double>> truth(held.bodies.size());
-    for (std::size_t b = 0; b < held.bodies.size(); ++b) {
-      auto v = measurer.measure(held.bodies[b]);
-      if (!v.isOk()) return Status(v.status().code(), held.ids[b] + ": " + v.status().message());
-      truth[b] = v.value();
-    }
-    std::vector<double> projection;
-    for (const Mesh& body : held.bodies)
-      projection.push_back(meanVertexDistance(model.reconstruct(model.project(body)), body));
-    ordered_json hj = {{"source", held.source},
-                       {"bodies", held.bodies.size()},
-                       {"ids", held.ids},
-                       {"pca_projection_vertex_error_mm", num(mean(projection))}};
-    md << "### Held-out population bodies\n\n" << held.source << ".\n\n";
-    outOfRange = 0;
-    outOfRangeBy.clear();
-    const std::vector<std::vector<std::string>> subsets = {{}, kFewFive, kFewTwo};
-    for (const auto& subset : subsets) {
-      std::vector<Case> cases;
-      for (std::size_t b = 0; b < held.bodies.size(); ++b)
-        cases.push_back({held.ids[b], valuesOf(truth[b], subset), truth[b], &held.bodies[b]});
-      const std::vector<CaseResult> results =
-          runCases(estimator, subset.empty() ? checker.get() : nullptr, cases,
-                   EstimateStages::kFull, options.threads, options.estimate);
-      double worst = 0;
-      const std::vector<double> ve = vertexErrors(results, &worst);
-      ordered_json vej = ordered_json::object();
-      for (std::size_t s = 0; s < ve.size(); ++s) vej[kStageNames[s]] = num(ve[s]);
-      vej["worst_body_full"] = num(worst);
-      // The floor to read these against: the conditional mean's expected RMS distance under the
-      // model's own Gaussian (an RMS, so a little above a mean distance of the same spread).
-      std::vector<int> givenIndices;
-      for (std::size_t i = 0; i < names.size(); ++i)
-        if (subset.empty() || std::find(subset.begin(), subset.end(), names[i]) != subset.end())
-          givenIndices.push_back(static_cast<int>(i));
-      const double floorRms = expectedConditionalVertexRms(model, givenIndices);
-      vej["expected_conditional_rms"] = num(floorRms);
-      const std::string floorText =
-          "; the model's own Gaussian expects the linear prediction to lie " + fmt(floorRms) +
-          " mm RMS from the true body";
-      if (subset.empty()) {
-        const Fidelity f = fidelity(model, cases, results);
-        std::string vmd;
-        hj["all_given"] = {{"fidelity", fidelityJson(f)},
-                           {"vertex_error_mm", vej},
-                           {"validity", validityJson(results, &vmd)}};
-        ordered_json left = ordered_json::object();
-        for (const auto& [n, c] : outOfRangeBy) left[n] = c;
-        hj["all_given"]["left_out_of_range"] = left;
-        md << "All " << names.size() << " measurements given (measured on the true body)";
-        if (outOfRange) {
-          md << "; left out because the true body's value is outside its plausible range:";
-          for (const auto& [n, c] : outOfRangeBy) md << " " << n << " on " << c << " bodies";
-        }
-        md << ":\n\n" << fidelityMarkdown(f) << vmd;
-        summary->heldOutAll = ve.size() == kStages ? ve[2] : kNaN;
-        md << "Mean per-vertex distance to the true body, all measurements given: linear "
-           << fmt(ve[0]) << " mm, stage 1 " << fmt(ve[1]) << " mm, stage 2 " << fmt(ve[2])
-           << " mm (worst body " << fmt(worst) << " mm); the PCA projection of the true body "
-           << "(the model's floor) " << fmt(mean(projection)) << " mm" << floorText << ".\n\n";
-      } else {
-        hj["subsets"].push_back({{"given", subset}, {"vertex_error_mm", vej}});
-        if (subset.size() == kFewFive.size()) summary->heldOutFive = ve.size() == 3 ? ve[2] : kNaN;
-        md << "Given only {" << joinNames(subset) << "}: mean per-vertex distance linear "
-           << fmt(ve[0]) << " mm, stage 1 " << fmt(ve[1]) << " mm, stage 2 " << fmt(ve[2])
-           << " mm (worst body " << fmt(worst) << " mm)" << floorText << ".\n\n";
-      }
-    }
-    j["held_out"] = hj;
   }
+  // Per measurement, how many values were left out since the last reset.
+  const std::map<std::string, std::size_t>& leftOut() const { return leftOut_; }
+  void resetCounts() { leftOut_.clear(); }
 
-  // ANSUR II subjects.
-  BODYFIT_ASSIGN_OR_RETURN(Subjects subjects, ansurSubjects(model, sex, options));
-  log("ANSUR II: " + std::to_string(subjects.eval.size()) + " subjects");
-  {
+ private:
+  const std::vector<std::string>& names_;
+  std::map<std::string, std::size_t> leftOut_;
+};
+
+Result<ModelUnderTest> openModel(const ModelInput& input, const EvalOptions& options) {
+  ModelUnderTest m;
+  m.input = &input;
+  m.options = &options;
+  m.provenance = nlohmann::json::parse(input.model->provenanceJson(), nullptr, false);
+  if (m.provenance.is_discarded() || !m.provenance.contains("sex") ||
+      !m.provenance["sex"].is_string())
+    return Status(ErrorCode::kInvalidArgument,
+                  input.path + ": the model's provenance names no sex (female/male)");
+  m.sex = m.provenance["sex"].get<std::string>();
+  BODYFIT_ASSIGN_OR_RETURN(Estimator estimator, Estimator::create(*input.model));
+  m.estimator = std::make_unique<Estimator>(std::move(estimator));
+  if (options.checkIntersections) {
+    BODYFIT_ASSIGN_OR_RETURN(population::SelfIntersectionChecker c,
+                             population::SelfIntersectionChecker::create(
+                                 input.model->meanMesh(), input.model->definitions()));
+    m.checker = std::make_unique<population::SelfIntersectionChecker>(std::move(c));
+  }
+  m.names = input.model->measurementNames();
+  return m;
+}
+
+void writeModelHeader(const ModelUnderTest& m, ModelReport& r) {
+  const ShapeModel& model = m.model();
+  r.md << "## " << m.sex << " (`" << m.input->path << "`)\n\n"
+       << "K = " << model.components() << " components, " << model.trainingBodies()
+       << " training bodies, " << model.vertexCount() << " vertices.\n\n";
+  r.json["model"] = m.input->path;
+  r.json["sex"] = m.sex;
+  r.json["components"] = model.components();
+  r.json["training_bodies"] = model.trainingBodies();
+}
+
+// The held-out bodies' measurements: the truth their estimates are read against.
+Result<std::vector<std::vector<double>>> measureHeldOut(const ShapeModel& model,
+                                                        const HeldOut& held) {
+  BODYFIT_ASSIGN_OR_RETURN(Measurer measurer,
+                           Measurer::create(model.meanMesh(), model.definitions()));
+  std::vector<std::vector<double>> truth(held.bodies.size());
+  for (std::size_t b = 0; b < held.bodies.size(); ++b) {
+    auto v = measurer.measure(held.bodies[b]);
+    if (!v.isOk()) return Status(v.status().code(), held.ids[b] + ": " + v.status().message());
+    truth[b] = v.value();
+  }
+  return truth;
+}
+
+// The per-vertex errors of one held-out pass, and the text the report quotes beside them.
+struct VertexErrorFigures {
+  std::vector<double> perStage;
+  double worst = 0;
+  ordered_json json;
+  std::string floorText;
+};
+
+VertexErrorFigures vertexErrorFigures(const ModelUnderTest& m,
+                                      const std::vector<CaseResult>& results,
+                                      const std::vector<std::string>& subset) {
+  VertexErrorFigures f;
+  f.perStage = vertexErrors(results, &f.worst);
+  f.json = ordered_json::object();
+  for (std::size_t s = 0; s < f.perStage.size(); ++s) f.json[kStageNames[s]] = num(f.perStage[s]);
+  f.json["worst_body_full"] = num(f.worst);
+  // The floor to read these against: the conditional mean's expected RMS distance under the
+  // model's own Gaussian (an RMS, so a little above a mean distance of the same spread).
+  std::vector<int> givenIndices;
+  for (std::size_t i = 0; i < m.names.size(); ++i)
+    if (inSubset(m.names[i], subset)) givenIndices.push_back(static_cast<int>(i));
+  const double floorRms = expectedConditionalVertexRms(m.model(), givenIndices);
+  f.json["expected_conditional_rms"] = num(floorRms);
+  f.floorText = "; the model's own Gaussian expects the linear prediction to lie " + fmt(floorRms) +
+                " mm RMS from the true body";
+  return f;
+}
+
+void reportHeldOutAllGiven(const ModelUnderTest& m, const std::vector<Case>& cases,
+                           const std::vector<CaseResult>& results, const VertexErrorFigures& ve,
+                           double projectionMm, const GivenValues& given, ordered_json& hj,
+                           ModelReport& r) {
+  const Fidelity f = fidelity(m.model(), cases, results);
+  std::string vmd;
+  hj["all_given"] = {{"fidelity", fidelityJson(f)},
+                     {"vertex_error_mm", ve.json},
+                     {"validity", validityJson(results, &vmd)}};
+  ordered_json left = ordered_json::object();
+  for (const auto& [n, c] : given.leftOut()) left[n] = c;
+  hj["all_given"]["left_out_of_range"] = left;
+  r.md << "All " << m.names.size() << " measurements given (measured on the true body)";
+  if (!given.leftOut().empty()) {
+    r.md << "; left out because the true body's value is outside its plausible range:";
+    for (const auto& [n, c] : given.leftOut()) r.md << " " << n << " on " << c << " bodies";
+  }
+  r.md << ":\n\n" << fidelityMarkdown(f) << vmd;
+  const std::vector<double>& e = ve.perStage;
+  r.summary.heldOutAll = e.size() == kStages ? e[2] : kNaN;
+  r.md << "Mean per-vertex distance to the true body, all measurements given: linear " << fmt(e[0])
+       << " mm, stage 1 " << fmt(e[1]) << " mm, stage 2 " << fmt(e[2]) << " mm (worst body "
+       << fmt(ve.worst) << " mm); the PCA projection of the true body "
+       << "(the model's floor) " << fmt(projectionMm) << " mm" << ve.floorText << ".\n\n";
+}
+
+void reportHeldOutSubset(const std::vector<std::string>& subset, const VertexErrorFigures& ve,
+                         ordered_json& hj, ModelReport& r) {
+  const std::vector<double>& e = ve.perStage;
+  hj["subsets"].push_back({{"given", subset}, {"vertex_error_mm", ve.json}});
+  if (subset.size() == kFewFive.size()) r.summary.heldOutFive = e.size() == 3 ? e[2] : kNaN;
+  r.md << "Given only {" << joinNames(subset) << "}: mean per-vertex distance linear " << fmt(e[0])
+       << " mm, stage 1 " << fmt(e[1]) << " mm, stage 2 " << fmt(e[2]) << " mm (worst body "
+       << fmt(ve.worst) << " mm)" << ve.floorText << ".\n\n";
+}
+
+// Held-out population bodies: all measurements given, then the five, then the two.
+Status evaluateHeldOut(const ModelUnderTest& m, GivenValues& given, ModelReport& r) {
+  const ShapeModel& model = m.model();
+  BODYFIT_ASSIGN_OR_RETURN(HeldOut held,
+                           heldOutBodies(model, m.sex, m.provenance, m.input->path, *m.options));
+  if (held.bodies.empty()) return Status::ok();
+  m.log("held-out: " + std::to_string(held.bodies.size()) + " bodies");
+  BODYFIT_ASSIGN_OR_RETURN(auto truth, measureHeldOut(model, held));
+  std::vector<double> projection;
+  for (const Mesh& body : held.bodies)
+    projection.push_back(meanVertexDistance(model.reconstruct(model.project(body)), body));
+  ordered_json hj = {{"source", held.source},
+                     {"bodies", held.bodies.size()},
+                     {"ids", held.ids},
+                     {"pca_projection_vertex_error_mm", num(mean(projection))}};
+  r.md << "### Held-out population bodies\n\n" << held.source << ".\n\n";
+  given.resetCounts();
+  const std::vector<std::vector<std::string>> subsets = {{}, kFewFive, kFewTwo};
+  for (const auto& subset : subsets) {
     std::vector<Case> cases;
-    for (std::size_t c = 0; c < subjects.eval.size(); ++c)
-      cases.push_back({"ansur-" + std::to_string(subjects.evalRows[c]),
-                       valuesOf(subjects.eval[c], {}), subjects.eval[c], nullptr});
-    const std::vector<CaseResult> results = runCases(
-        estimator, checker.get(), cases, EstimateStages::kFull, options.threads, options.estimate);
-    const Fidelity f = fidelity(model, cases, results);
-    std::string vmd;
-    j["ansur"] = {{"subjects", cases.size()},
-                  {"complete_subjects_in_file", subjects.rows},
-                  {"selection", "evenly spaced through the CSV: row floor((k + 0.5) · n / count)"},
-                  {"fidelity", fidelityJson(f)},
-                  {"validity", validityJson(results, &vmd)}};
-    summary->ansurMean = f.meanAbs[2];
-    summary->ansurWithin = double(f.within[2]) / f.pairs;
-    md << "### ANSUR II subjects, every catalogue measurement ANSUR has\n\n"
+    for (std::size_t b = 0; b < held.bodies.size(); ++b)
+      cases.push_back({held.ids[b], given(truth[b], subset), truth[b], &held.bodies[b]});
+    const std::vector<CaseResult> results = m.run(cases, subset.empty());
+    const VertexErrorFigures ve = vertexErrorFigures(m, results, subset);
+    if (subset.empty())
+      reportHeldOutAllGiven(m, cases, results, ve, mean(projection), given, hj, r);
+    else
+      reportHeldOutSubset(subset, ve, hj, r);
+  }
+  r.json["held_out"] = hj;
+  return Status::ok();
+}
+
+std::vector<Case> ansurCases(const Subjects& subjects, GivenValues& given,
+                             const std::vector<std::string>& subset) {
+  std::vector<Case> cases;
+  for (std::size_t c = 0; c < subjects.eval.size(); ++c)
+    cases.push_back({"ansur-" + std::to_string(subjects.evalRows[c]),
+                     given(subjects.eval[c], subset), subjects.eval[c], nullptr});
+  return cases;
+}
+
+// ANSUR II subjects, every catalogue measurement ANSUR has.
+void evaluateAnsur(const ModelUnderTest& m, const Subjects& subjects, GivenValues& given,
+                   ModelReport& r) {
+  m.log("ANSUR II: " + std::to_string(subjects.eval.size()) + " subjects");
+  const std::vector<Case> cases = ansurCases(subjects, given, {});
+  const std::vector<CaseResult> results = m.run(cases, true);
+  const Fidelity f = fidelity(m.model(), cases, results);
+  std::string vmd;
+  r.json["ansur"] = {
+      {"subjects", cases.size()},
+      {"complete_subjects_in_file", subjects.rows},
+      {"selection", "evenly spaced through the CSV: row floor((k + 0.5) · n / count)"},
+      {"fidelity", fidelityJson(f)},
+      {"validity", validityJson(results, &vmd)}};
+  r.summary.ansurMean = f.meanAbs[2];
+  r.summary.ansurWithin = double(f.within[2]) / f.pairs;
+  r.md << "### ANSUR II subjects, every catalogue measurement ANSUR has\n\n"
        << cases.size() << " of the " << subjects.rows
        << " subjects (evenly spaced through the CSV), " << f.rows.size()
        << " measurements each (upper_arm_circumference has no ANSUR column).\n\n"
        << fidelityMarkdown(f) << vmd;
-  }
+}
 
-  // Few inputs.
-  md << "### Few inputs on ANSUR II: the omitted measurements\n\n"
-     << "The model's conditional-Gaussian prediction (mean) and the measurement of the stage-2 "
-     << "body against each subject's own value; baseline: ordinary least squares of each omitted "
-     << "measurement on the given ones, fitted on the other " << subjects.fit.size()
-     << " ANSUR II subjects of this sex (disjoint from the evaluated " << subjects.eval.size()
-     << ").\n\n";
+// Few inputs: the omitted measurements against the least-squares floor.
+void evaluateFewInputs(const ModelUnderTest& m, const Subjects& subjects, GivenValues& given,
+                       ModelReport& r) {
+  r.md << "### Few inputs on ANSUR II: the omitted measurements\n\n"
+       << "The model's conditional-Gaussian prediction (mean) and the measurement of the stage-2 "
+       << "body against each subject's own value; baseline: ordinary least squares of each omitted "
+       << "measurement on the given ones, fitted on the other " << subjects.fit.size()
+       << " ANSUR II subjects of this sex (disjoint from the evaluated " << subjects.eval.size()
+       << ").\n\n";
   const std::vector<std::vector<std::string>> few = {kFewTwo, kFewFive};
   for (const auto& subset : few) {
-    std::vector<Case> cases;
-    for (std::size_t c = 0; c < subjects.eval.size(); ++c)
-      cases.push_back({"ansur-" + std::to_string(subjects.evalRows[c]),
-                       valuesOf(subjects.eval[c], subset), subjects.eval[c], nullptr});
-    const std::vector<CaseResult> results = runCases(
-        estimator, nullptr, cases, EstimateStages::kFull, options.threads, options.estimate);
+    const std::vector<CaseResult> results = m.run(ansurCases(subjects, given, subset), false);
     std::string fmd;
     double ratio = kNaN;
-    j["few_inputs"].push_back(fewInputs(model, subset, subjects, results, &fmd, &ratio));
-    (subset.size() == 2 ? summary->fewTwoRatio : summary->fewFiveRatio) = ratio;
-    md << "Given {" << joinNames(subset) << "}:\n\n" << fmd;
+    r.json["few_inputs"].push_back(fewInputs(m.model(), subset, subjects, results, &fmd, &ratio));
+    (subset.size() == 2 ? r.summary.fewTwoRatio : r.summary.fewFiveRatio) = ratio;
+    r.md << "Given {" << joinNames(subset) << "}:\n\n" << fmd;
   }
+}
 
-  // Timing: one thread, all measurements given.
-  {
-    const std::size_t n = std::min<std::size_t>(subjects.eval.size(),
-                                                static_cast<std::size_t>(options.timingSubjects));
-    std::vector<double> lin, pca, full, meas, total;
-    for (std::size_t c = 0; c < n; ++c) {
-      auto e = estimator.estimate(valuesOf(subjects.eval[c], {}), options.estimate);
-      if (!e.isOk()) continue;
-      const StageTiming& t = e.value().timings;
-      lin.push_back(t.linearMs);
-      pca.push_back(t.pcaMs);
-      full.push_back(t.fullMs);
-      meas.push_back(t.measureMs);
-      total.push_back(t.linearMs + t.pcaMs + t.fullMs + t.measureMs);
-    }
-    std::vector<double> linOnly;
-    EstimateOptions lo = options.estimate;
-    lo.stages = EstimateStages::kLinear;
-    for (std::size_t c = 0; c < n; ++c) {
-      auto e = estimator.estimate(valuesOf(subjects.eval[c], kFewFive), lo);
-      if (e.isOk()) linOnly.push_back(e.value().timings.linearMs);
-    }
-    summary->linearMs = median(lin);
-    summary->pcaMs = median(pca);
-    summary->fullMs = median(full);
-    summary->totalMs = median(total);
-    j["timing_ms"] = {{"subjects", n},
-                      {"threads", 1},
-                      {"linear_all_given", num(median(lin))},
-                      {"linear_five_given", num(median(linOnly))},
-                      {"pca", num(median(pca))},
-                      {"full", num(median(full))},
-                      {"measure", num(median(meas))},
-                      {"total", num(median(total))}};
-    md << "### Time per stage\n\nMedians over the first " << n
-       << " evaluated ANSUR II subjects, all measurements given, one thread, native: linear "
-       << fmt(median(lin), 3) << " ms (" << fmt(median(linOnly), 3)
-       << " ms with the five), stage 1 " << fmt(median(pca), 1) << " ms, stage 2 "
-       << fmt(median(full), 1) << " ms, measuring the result " << fmt(median(meas), 1)
-       << " ms; total " << fmt(median(total), 1) << " ms. (The machine is shared: compare "
-       << "ratios, not absolute times.)\n\n";
+// Per-stage times (ms) of the timing pass.
+struct StageTimes {
+  std::vector<double> linear, pca, full, measure, total;
+  std::vector<double> linearFive;  // the linear stage alone, the five given
+};
+
+StageTimes timeStages(const ModelUnderTest& m, const Subjects& subjects, GivenValues& given,
+                      std::size_t n) {
+  const EstimateOptions& options = m.options->estimate;
+  StageTimes t;
+  for (std::size_t c = 0; c < n; ++c) {
+    auto e = m.estimator->estimate(given(subjects.eval[c], {}), options);
+    if (!e.isOk()) continue;
+    const StageTiming& s = e.value().timings;
+    t.linear.push_back(s.linearMs);
+    t.pca.push_back(s.pcaMs);
+    t.full.push_back(s.fullMs);
+    t.measure.push_back(s.measureMs);
+    t.total.push_back(s.linearMs + s.pcaMs + s.fullMs + s.measureMs);
   }
-  return std::make_pair(j, md.str());
+  EstimateOptions linearOnly = options;
+  linearOnly.stages = EstimateStages::kLinear;
+  for (std::size_t c = 0; c < n; ++c) {
+    auto e = m.estimator->estimate(given(subjects.eval[c], kFewFive), linearOnly);
+    if (e.isOk()) t.linearFive.push_back(e.value().timings.linearMs);
+  }
+  return t;
+}
+
+// Timing: one thread, all measurements given.
+void evaluateTiming(const ModelUnderTest& m, const Subjects& subjects, GivenValues& given,
+                    ModelReport& r) {
+  const std::size_t n = std::min<std::size_t>(subjects.eval.size(),
+                                              static_cast<std::size_t>(m.options->timingSubjects));
+  const StageTimes t = timeStages(m, subjects, given, n);
+  r.summary.linearMs = median(t.linear);
+  r.summary.pcaMs = median(t.pca);
+  r.summary.fullMs = median(t.full);
+  r.summary.totalMs = median(t.total);
+  r.json["timing_ms"] = {{"subjects", n},
+                         {"threads", 1},
+                         {"linear_all_given", num(median(t.linear))},
+                         {"linear_five_given", num(median(t.linearFive))},
+                         {"pca", num(median(t.pca))},
+                         {"full", num(median(t.full))},
+                         {"measure", num(median(t.measure))},
+                         {"total", num(median(t.total))}};
+  r.md << "### Time per stage\n\nMedians over the first " << n
+       << " evaluated ANSUR II subjects, all measurements given, one thread, native: linear "
+       << fmt(median(t.linear), 3) << " ms (" << fmt(median(t.linearFive), 3)
+       << " ms with the five), stage 1 " << fmt(median(t.pca), 1) << " ms, stage 2 "
+       << fmt(median(t.full), 1) << " ms, measuring the result " << fmt(median(t.measure), 1)
+       << " ms; total " << fmt(median(t.total), 1) << " ms. (The machine is shared: compare "
+       << "ratios, not absolute times.)\n\n";
+}
+
+// One model: held-out bodies, ANSUR II subjects, few inputs, timing, in that order.
+Status evaluateModel(const ModelInput& input, const EvalOptions& options, ModelReport& r) {
+  BODYFIT_ASSIGN_OR_RETURN(ModelUnderTest m, openModel(input, options));
+  r.summary.sex = m.sex;
+  GivenValues given(m.names);
+  writeModelHeader(m, r);
+  BODYFIT_RETURN_IF_ERROR(evaluateHeldOut(m, given, r));
+  BODYFIT_ASSIGN_OR_RETURN(Subjects subjects, ansurSubjects(m.model(), m.sex, options));
+  evaluateAnsur(m, subjects, given, r);
+  evaluateFewInputs(m, subjects, given, r);
+  evaluateTiming(m, subjects, given, r);
+  return Status::ok();
 }
 
 }  // namespace
@@ -946,11 +1052,11 @@ Result<EvalReport> evaluate(const std::vector<ModelInput>& models, const EvalOpt
   std::string body;
   std::vector<ModelSummary> summaries;
   for (const ModelInput& m : models) {
-    ModelSummary s;
-    BODYFIT_ASSIGN_OR_RETURN(auto one, evaluateModel(m, options, &s));
-    j["models"].push_back(one.first);
-    body += one.second;
-    summaries.push_back(s);
+    ModelReport r;
+    BODYFIT_RETURN_IF_ERROR(evaluateModel(m, options, r));
+    j["models"].push_back(r.json);
+    body += r.md.str();
+    summaries.push_back(r.summary);
   }
   std::ostringstream md;
   md << "# Evaluation of estimation\n\n"
