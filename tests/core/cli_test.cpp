@@ -2,9 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
 
 #include "bodyfit/halfedge.h"
+#include "cli/args.h"
 #include "core/cli_run.h"
 #include "io/obj_io.h"
 
@@ -103,6 +107,123 @@ TEST(Cli, MeasureRejectsAnotherTopologyNamingTheExpectedCounts) {
   EXPECT_NE(run.output.find("13380 vertices"), std::string::npos) << run.output;
   EXPECT_NE(run.output.find("26756 triangles"), std::string::npos) << run.output;
   EXPECT_EQ(runCli("measure").exitCode, 1);
+}
+
+}  // namespace
+}  // namespace bodyfit
+
+namespace bodyfit {
+namespace {
+
+constexpr const char* kTinyUsage = R"(tiny: a test
+
+commands:
+  greet NAME [--loud] [--times N]
+        greet NAME; with --loud in capitals
+  greet --file F
+        greet everyone in F
+  quiet
+
+options:
+  -h, --help    this text
+)";
+
+Result<cli::Args> parseTiny(std::vector<std::string> words) {
+  std::vector<char*> argv = {const_cast<char*>("tiny")};
+  for (std::string& w : words) argv.push_back(w.data());
+  return cli::parseArgs(static_cast<int>(argv.size()), argv.data(), kTinyUsage);
+}
+
+TEST(CliArgs, EachCommandTakesTheOptionsItsUsageShows) {
+  const auto commands = cli::commandsInUsage(kTinyUsage);
+  ASSERT_EQ(commands.size(), 2u);
+  const std::set<std::string> greet = {"loud", "times", "file", "help"};
+  EXPECT_EQ(commands.at("greet").names, greet);
+  EXPECT_EQ(commands.at("greet").flags, (std::set<std::string>{"loud", "help"}));
+  EXPECT_EQ(commands.at("quiet").names, std::set<std::string>{"help"});
+
+  auto args = parseTiny({"greet", "--loud", "ann", "--times", "2"});
+  ASSERT_TRUE(args.isOk()) << args.status().toString();
+  EXPECT_EQ(args.value().command, "greet");
+  EXPECT_TRUE(args.value().has("loud"));
+  EXPECT_EQ(args.value().get("times"), "2");
+  EXPECT_EQ(args.value().positional, std::vector<std::string>{"ann"});
+  EXPECT_TRUE(parseTiny({"quiet", "--help"}).isOk());
+  // A command the usage does not list is left to the caller to report.
+  EXPECT_TRUE(parseTiny({"shout", "--anything", "1"}).isOk());
+}
+
+TEST(CliArgs, AnOptionTheCommandDoesNotShowIsAnError) {
+  auto args = parseTiny({"quiet", "--times", "2"});
+  ASSERT_FALSE(args.isOk());
+  EXPECT_EQ(args.status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_NE(args.status().message().find("unknown option --times"), std::string::npos)
+      << args.status().message();
+  EXPECT_NE(args.status().message().find("bodyfit quiet takes --help"), std::string::npos)
+      << args.status().message();
+  args = parseTiny({"greet", "ann", "--bogus", "1", "--wrong", "2"});
+  ASSERT_FALSE(args.isOk());
+  EXPECT_NE(args.status().message().find("unknown options --bogus, --wrong"), std::string::npos)
+      << args.status().message();
+  args = parseTiny({"greet", "ann", "--times"});
+  ASSERT_FALSE(args.isOk());
+  EXPECT_NE(args.status().message().find("--times needs a value"), std::string::npos);
+}
+
+// Every command the help lists, the sizing ones too, refuses an option it does not take.
+TEST(Cli, EveryCommandRejectsAnUnknownOption) {
+  const CliRun help = runCli("--help");
+  ASSERT_EQ(help.exitCode, 0);
+  const auto commands = cli::commandsInUsage(help.output);
+  EXPECT_GE(commands.size(), 13u);
+  for (const auto& [command, options] : commands) {
+    const CliRun run = runCli(command + " --bogus 1 " + tempPath("unused.obj"));
+    EXPECT_EQ(run.exitCode, 1) << command << ": " << run.output;
+    EXPECT_NE(run.output.find("unknown option --bogus"), std::string::npos)
+        << command << ": " << run.output;
+  }
+  const CliRun measure = runCli("measure --bogus 1 body.obj");
+  EXPECT_EQ(measure.exitCode, 1);
+  EXPECT_NE(measure.output.find("bodyfit measure: InvalidArgument: unknown option --bogus"),
+            std::string::npos)
+      << measure.output;
+}
+
+std::string modelPath(const std::string& sex) {
+  if (const char* dir = std::getenv("BODYFIT_MODEL_DIR"))
+    return std::string(dir) + "/" + sex + ".bfmodel";
+  return std::string(BODYFIT_DATA_DIR) + "/models/" + sex + ".bfmodel";
+}
+
+double jsonNumber(const std::string& text, const char* key) {
+  return nlohmann::json::parse(text).at(key).get<double>();
+}
+
+// A body `estimate` made for a mass weighs that mass when `measure` uses the same model (its
+// calibrated density); the template's definitions and default density do not.
+TEST(Cli, MeasureWithTheModelGivesBackTheEstimatedBody) {
+  const std::string in = tempPath("round_trip.json"), obj = tempPath("round_trip.obj"),
+                    report = tempPath("round_trip_report.json");
+  std::FILE* f = std::fopen(in.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs(R"({"stature": 1640, "body_mass": 55.3, "waist_circumference": 700})", f);
+  std::fclose(f);
+  const std::string model = modelPath("female");
+  CliRun run = runCli("estimate --model " + model + " --measurements " + in + " --out " + obj +
+                      " --report " + report);
+  ASSERT_EQ(run.exitCode, 0) << run.output;
+  run = runCli("measure --model " + model + " " + obj, false);
+  ASSERT_EQ(run.exitCode, 0) << run.output;
+  EXPECT_NEAR(jsonNumber(run.output, "body_mass"), 55.3, 0.3) << run.output;
+  EXPECT_NEAR(jsonNumber(run.output, "stature"), 1640, 2) << run.output;
+  EXPECT_NEAR(jsonNumber(run.output, "waist_circumference"), 700, 3) << run.output;
+
+  run = runCli("measure --model " + model + " --definitions x.json " + obj);
+  EXPECT_EQ(run.exitCode, 1);
+  EXPECT_NE(run.output.find("not both"), std::string::npos) << run.output;
+  run = runCli("measure --model /nonexistent.bfmodel " + obj);
+  EXPECT_EQ(run.exitCode, 1);
+  EXPECT_NE(run.output.find("/nonexistent.bfmodel"), std::string::npos) << run.output;
 }
 
 }  // namespace

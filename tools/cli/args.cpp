@@ -1,19 +1,56 @@
 #include "cli/args.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <sstream>
 
 namespace bodyfit::cli {
 
-Result<Args> parseArgs(int argc, char** argv, const std::vector<std::string>& flags) {
+namespace {
+
+// Every "--name" in `text`; a name directly followed by ']' is a flag.
+void collectOptions(const std::string& text, CommandOptions& into) {
+  for (std::size_t at = text.find("--"); at != std::string::npos; at = text.find("--", at)) {
+    std::size_t end = at + 2;
+    while (end < text.size() &&
+           (std::isalnum(static_cast<unsigned char>(text[end])) || text[end] == '-'))
+      ++end;
+    if (end > at + 2) {
+      const std::string name = text.substr(at + 2, end - at - 2);
+      into.names.insert(name);
+      if (end < text.size() && text[end] == ']') into.flags.insert(name);
+    }
+    at = end;
+  }
+}
+
+std::size_t indentOf(const std::string& line) {
+  const std::size_t first = line.find_first_not_of(' ');
+  return first == std::string::npos ? line.size() : first;
+}
+
+std::string firstWord(const std::string& line) {
+  const std::size_t start = indentOf(line);
+  return line.substr(start, line.find(' ', start) - start);
+}
+
+std::string joinOptions(const std::set<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "--" : ", --") + n;
+  return s;
+}
+
+// "--name value" pairs, flags and positional arguments, the first positional being the command.
+Result<Args> readArgs(int argc, char** argv, const std::set<std::string>& flags) {
   Args args;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a.rfind("--", 0) == 0 && a.size() > 2) {
       const std::string name = a.substr(2);
-      if (std::find(flags.begin(), flags.end(), name) != flags.end()) {
+      if (flags.count(name)) {
         args.options[name] = "";
       } else if (i + 1 < argc) {
         args.options[name] = argv[++i];
@@ -26,6 +63,50 @@ Result<Args> parseArgs(int argc, char** argv, const std::vector<std::string>& fl
       args.positional.push_back(a);
     }
   }
+  return args;
+}
+
+}  // namespace
+
+std::map<std::string, CommandOptions> commandsInUsage(const std::string& usage) {
+  std::map<std::string, CommandOptions> commands;
+  CommandOptions global;
+  CommandOptions* entry = nullptr;  // the command whose entry the current line continues
+  std::istringstream lines(usage);
+  std::string line, section;
+  while (std::getline(lines, line)) {
+    const std::size_t indent = indentOf(line);
+    if (indent == line.size()) continue;
+    if (indent == 0) section = line;
+    if (section == "options:") collectOptions(line, global);
+    if (section != "commands:" || indent < 2) continue;
+    if (indent == 2) entry = &commands[firstWord(line)];
+    if (entry) collectOptions(line, *entry);
+  }
+  global.flags = global.names;
+  for (auto& [name, options] : commands) {
+    options.names.insert(global.names.begin(), global.names.end());
+    options.flags.insert(global.flags.begin(), global.flags.end());
+  }
+  return commands;
+}
+
+Result<Args> parseArgs(int argc, char** argv, const std::string& usage) {
+  const std::map<std::string, CommandOptions> commands = commandsInUsage(usage);
+  std::set<std::string> flags;
+  for (const auto& [command, options] : commands)
+    flags.insert(options.flags.begin(), options.flags.end());
+  BODYFIT_ASSIGN_OR_RETURN(Args args, readArgs(argc, argv, flags));
+  const auto command = commands.find(args.command);
+  if (command == commands.end()) return args;
+  std::set<std::string> unknown;
+  for (const auto& [name, value] : args.options)
+    if (!command->second.names.count(name)) unknown.insert(name);
+  if (!unknown.empty())
+    return Status(ErrorCode::kInvalidArgument,
+                  std::string(unknown.size() == 1 ? "unknown option " : "unknown options ") +
+                      joinOptions(unknown) + ": bodyfit " + args.command + " takes " +
+                      joinOptions(command->second.names) + " (bodyfit --help)");
   return args;
 }
 

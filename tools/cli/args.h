@@ -2,6 +2,7 @@
 #pragma once
 
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -22,8 +23,25 @@ struct Args {
   }
 };
 
-// Options listed in `flags` take no value. InvalidArgument on an option without its value.
-Result<Args> parseArgs(int argc, char** argv, const std::vector<std::string>& flags);
+// The options a command takes, as its entry in the usage text shows them.
+struct CommandOptions {
+  std::set<std::string> names;  // every option, flags included
+  std::set<std::string> flags;  // shown as "[--name]": takes no value
+};
+
+// Per command listed under "commands:" in `usage`, every --name its entries show (a command may
+// have several entries, e.g. estimate), together with those the "options:" section shows
+// (--help; they take no value). An entry is a line indented by two spaces whose first word is the
+// command, and the lines indented deeper that follow it.
+std::map<std::string, CommandOptions> commandsInUsage(const std::string& usage);
+
+// Reads argv ("<command> [--name value | --flag | positional]...") as `usage` describes it, so a
+// command takes exactly the options its help shows: the help is the one list of what each
+// command accepts, and a new command gets the check by documenting its options. InvalidArgument
+// naming an option the command's entry does not show, or an option without its value. A name
+// shown as a flag by any entry takes no value. A command the usage does not list is not checked
+// (the caller reports it as unknown).
+Result<Args> parseArgs(int argc, char** argv, const std::string& usage);
 
 // "--name N": the fallback when absent, else an integer ≥ min / a finite number; InvalidArgument
 // naming the option and what it must be.

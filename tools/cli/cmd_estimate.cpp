@@ -22,17 +22,6 @@ using nlohmann::ordered_json;
 
 namespace {
 
-Result<ShapeModel> loadModel(const Args& args) {
-  if (!args.has("model"))
-    return Status(ErrorCode::kInvalidArgument,
-                  "--model FILE is required (e.g. data/models/female.bfmodel)");
-  const std::string path = args.get("model");
-  BODYFIT_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, io::readFile(path));
-  auto model = ShapeModel::fromBytes(bytes.data(), bytes.size());
-  if (!model.isOk()) return Status(model.status().code(), path + ": " + model.status().message());
-  return model;
-}
-
 Result<MeasurementValues> readMeasurements(const std::string& path) {
   BODYFIT_ASSIGN_OR_RETURN(std::string text, io::readTextFile(path));
   const nlohmann::json doc = nlohmann::json::parse(text, nullptr, false);

@@ -93,13 +93,9 @@ int runEval(const Args& args) {
   }
   std::vector<ShapeModel> models;
   for (const std::string& path : paths) {
-    auto bytes = io::readFile(path);
-    if (!bytes.isOk()) return fail(args.command, bytes.status());
-    auto model = ShapeModel::fromBytes(bytes.value().data(), bytes.value().size());
-    if (!model.isOk())
-      return fail(args.command,
-                  Status(model.status().code(), path + ": " + model.status().message()));
-    models.push_back(std::move(model.value()));
+    auto model = readModel(path);
+    if (!model.isOk()) return fail(args.command, model.status());
+    models.push_back(std::move(model).value());
   }
   Result<BodyBasis> basis = Status(ErrorCode::kInvalidArgument, "unused");
   if (options.heldOut != eval::HeldOutSource::kNone) {

@@ -44,6 +44,19 @@ Result<std::vector<fs::path>> objFiles(const std::string& dir) {
 
 }  // namespace
 
+Result<ShapeModel> readModel(const std::string& path) {
+  BODYFIT_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, io::readFile(path));
+  auto model = ShapeModel::fromBytes(bytes.data(), bytes.size());
+  if (!model.isOk()) return Status(model.status().code(), path + ": " + model.status().message());
+  return model;
+}
+
+Result<ShapeModel> loadModel(const Args& args) {
+  if (!args.has("model"))
+    return invalid("--model FILE is required (e.g. data/models/female.bfmodel)");
+  return readModel(args.get("model"));
+}
+
 int runTrain(const Args& args) {
   if (!args.has("meshes") || !args.has("out"))
     return fail(args.command, invalid("usage: bodyfit train --meshes DIR --out model.bin"));

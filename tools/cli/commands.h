@@ -5,6 +5,7 @@
 
 #include "bodyfit/body_basis.h"
 #include "bodyfit/measure.h"
+#include "bodyfit/model.h"
 #include "cli/args.h"
 
 namespace bodyfit::cli {
@@ -13,6 +14,10 @@ namespace bodyfit::cli {
 // <folder of the executable>/../data/body_basis.bin, i.e. build/data/body_basis.bin.
 std::string defaultBasisPath();
 Result<BodyBasis> loadBasis(const Args& args);
+// A model file; errors name the path.
+Result<ShapeModel> readModel(const std::string& path);
+// The model --model names; InvalidArgument when it is not given.
+Result<ShapeModel> loadModel(const Args& args);
 // Writes a mesh as .obj, or as .bfm (bodyfit's binary mesh) when the path ends in ".bfm".
 Status writeMesh(const std::string& path, const Mesh& mesh, const std::string& comment);
 // Prints "bodyfit <command>: <CodeName>: <message>" to stderr and returns exit code 1.

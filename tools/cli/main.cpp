@@ -22,9 +22,11 @@ commands:
         e.g. --set gender=1,height=0.7,measure-waist=-0.3
   sliders [--basis BASIS]
         print every slider with its group, range and default as JSON
-  measure BODY.obj [--explain] [--definitions FILE] [--basis BASIS]
+  measure BODY.obj [--explain] [--model M | --definitions FILE] [--basis BASIS]
         print the body's 24 measurements as JSON {name: value} (mm; body_mass in kg); with
-        --explain {name: {value, kind, points, plane}} (the geometry each one used)
+        --explain {name: {value, kind, points, plane}} (the geometry each one used); with
+        --model, that model's definitions and density (as its estimates were measured), else
+        the template's definitions (data/measurements.json) and the uncalibrated density
   estimate --model M --measurements in.json --out body.obj [--report r.json]
            [--stages linear|pca|full]
         a body from measurements {name: value} (mm; body_mass in kg); the report (stdout without
@@ -35,13 +37,13 @@ commands:
   eval --model M[,M2...] --ansur DIR --out PREFIX [--subjects 200] [--threads 2]
        [--held-out auto|file|rebuild|fresh|none] [--population FILE] [--fresh-bodies N]
        [--fresh-seed S] [--max-held-out N] [--timing-subjects N] [--check-intersections 0|1]
-       [--ansur-stats FILE] [--basis BASIS] [--prior-weight G] [--observation-noise T]
+       [--ansur-stats FILE] [--basis BASIS] [--definitions FILE] [--prior-weight G] [--observation-noise T]
        [--max-mahalanobis R] [--pca-solver gn|lbfgs]
         the estimation report, PREFIX.md and PREFIX.json: held-out population bodies (the
         model's test split from its population file, or rebuilt from its provenance; or fresh
         bodies), ANSUR II subjects, few inputs against a least-squares floor, time per stage
   build-models [--n N] [--seed S] [--threads T] [--pilot P] [--out-dir data/models]
-        [--report FILE]
+        [--report FILE] [--ansur-stats FILE] [--basis BASIS] [--definitions FILE]
         rebuild the default models: per sex an ANSUR II-matched population and the shape model
         trained on it (data/models/female.bfmodel, male.bfmodel, and each population's slider
         values, female-population.json, male-population.json)
@@ -53,7 +55,7 @@ commands:
         (default out: data/ansur2_stats.json)
   train --meshes DIR --out MODEL [--components K] [--max-components K] [--definitions FILE]
         [--test-fraction F] [--seed S] [--density KG_M3] [--basis-storage int16|float32]
-        [--provenance FILE.json] [--report FILE]
+        [--provenance FILE.json] [--report FILE] [--basis BASIS]
         build a shape model from every *.obj in DIR (registered bodies with the template's
         topology, sorted by name); prints the training report as JSON
   model-info --model MODEL
@@ -64,7 +66,8 @@ commands:
         [--prior W] [--accept SD] [--restarts R] [--redraws R] [--max-iterations I]
         [--check-intersections 0|1]
         [--unfitted NAME,...|none] [--extra-sliders NAME,...] [--bounds NAME=LO:HI,...]
-        [--contact-depth MM] [--drop-flipped 0|1] [--tighter-retry F]
+        [--contact-depth MM] [--drop-flipped 0|1] [--tighter-retry F] [--basis BASIS]
+        [--definitions FILE]
         fit N MakeHuman bodies to measurement vectors drawn from ANSUR II (default N 2000,
         --ansur-stats data/ansur2_stats.json); writes the population JSON and prints fit
         statistics, the density calibration and the population-vs-ANSUR table
@@ -82,7 +85,7 @@ int main(int argc, char** argv) {
     std::fputs(kUsage, argc < 2 ? stderr : stdout);
     return argc < 2 ? 2 : 0;
   }
-  auto args = parseArgs(argc, argv, {"help", "explain"});
+  auto args = parseArgs(argc, argv, kUsage);
   if (!args.isOk()) return fail(argv[1], args.status());
   const Args& a = args.value();
   if (a.has("help")) {
