@@ -20,6 +20,8 @@ add_library(bodyfit_tools STATIC
   cli/cmd_eval.cpp
 )
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The core's header-only helpers the tools share (util/: stopwatch, message text).
+target_include_directories(bodyfit_tools PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
 target_link_libraries(bodyfit_tools PUBLIC bodyfit_core nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_tools PRIVATE -Wall -Wextra)
 target_compile_definitions(bodyfit_tools PRIVATE BODYFIT_VERSION="${PROJECT_VERSION}")

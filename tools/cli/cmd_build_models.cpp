@@ -2,7 +2,6 @@
 // ANSUR-matched population (tools/population) and the shape model trained on it — writing
 // data/models/{female,male}.bfmodel and a Markdown report. Deterministic: same inputs, same
 // bytes.
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -13,6 +12,7 @@
 #include "cli/commands.h"
 #include "io/file_io.h"
 #include "population/population.h"
+#include "util/stopwatch.h"
 
 namespace bodyfit::cli {
 namespace fs = std::filesystem;
@@ -67,14 +67,13 @@ Result<BuiltModel> buildOne(const std::string& sex, const BodyBasis& basis,
                             const MeasurementSet& definitions, const std::string& ansurText,
                             const population::PopulationOptions& popOptions,
                             const std::string& outDir) {
-  using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
+  const Stopwatch watch;
   BODYFIT_ASSIGN_OR_RETURN(population::AnsurStats stats,
                            population::parseAnsurStats(ansurText, sex));
   BODYFIT_ASSIGN_OR_RETURN(Measurer measurer, Measurer::create(basis.templateMesh(), definitions));
   BODYFIT_ASSIGN_OR_RETURN(population::Population pop,
                            population::buildPopulation(basis, measurer, stats, popOptions));
-  const double popSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const double popSeconds = watch.seconds();
   const population::Comparison comparison = population::compare(pop, stats);
 
   std::vector<Mesh> bodies;
@@ -118,7 +117,7 @@ Result<BuiltModel> buildOne(const std::string& sex, const BodyBasis& basis,
   // from the basis, for evaluation and for anyone auditing the model.
   BODYFIT_RETURN_IF_ERROR(io::writeTextFile(
       (fs::path(outDir) / (sex + "-population.json")).string(), population::toJson(pop)));
-  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const double seconds = watch.seconds();
 
   const TrainingReport& r = trained.report;
   std::ostringstream md;

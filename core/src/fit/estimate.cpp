@@ -9,6 +9,7 @@
 
 #include "fit/estimator_impl.h"
 #include "fit/stage1.h"
+#include "util/text.h"
 
 namespace bodyfit {
 
@@ -53,12 +54,7 @@ const struct {
     {"body_mass", 25, 195},
 };
 
-std::string formatNumber(double v) {
-  std::ostringstream s;
-  s.precision(1);
-  s << std::fixed << v;
-  return s.str();
-}
+std::string formatNumber(double v) { return messageNumber(v); }
 
 }  // namespace
 

@@ -15,14 +15,13 @@
 #include "bodyfit/refine.h"
 #include "bodyfit/self_intersection.h"
 #include "fit/untangle.h"
+#include "util/stopwatch.h"
 
 namespace bodyfit {
 namespace fit {
 
-using Clock = std::chrono::steady_clock;
-inline double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using Clock = SteadyClock;
+using bodyfit::msSince;
 
 // √(Σ w_k² / σ_k²): how far PCA weights lie from the model's mean, in its own spread.
 inline double mahalanobis(const ShapeModel& model, const Eigen::VectorXd& w) {
@@ -36,8 +35,8 @@ struct Requests {
 };
 
 // A part built on first use, once, thread-safe. What only the pca and full stages need is built
-// so, out of create(): a first (linear) body does not wait for it. In a cold wasm model load
-// (node, profiled) the untangler and the row-major basis were ~100 of ~320 ms.
+// so, out of create(): a first (linear) body does not wait for it (what that saves a cold load:
+// docs/performance-notes.md).
 template <typename T>
 class Lazy {
  public:
@@ -88,8 +87,8 @@ struct Estimator::Impl {
         .get();
   }
 
-  // Stage 2's factored smoothness prior: most of what create() used to cost (measured 250 ms of
-  // 330 natively, more in wasm), and the linear and pca stages do not need it.
+  // Stage 2's factored smoothness prior: most of what create() used to cost
+  // (docs/performance-notes.md), and the linear and pca stages do not need it.
   Result<const Refiner*> refiner() const {
     const Result<Refiner>& r =
         refiner_.get([&] { return Refiner::create(templateMesh, *measurer); });

@@ -41,6 +41,7 @@
 #include <set>
 
 #include "fit/refine_internal.h"
+#include "util/text.h"
 
 namespace bodyfit {
 
@@ -661,11 +662,7 @@ std::vector<double> Refiner::solvePrior(const std::vector<double>& b) const {
 
 namespace {
 
-std::string formatValue(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.1f", v);
-  return buffer;
-}
+std::string formatValue(double v) { return messageNumber(v); }
 
 DisplacementStats displacementStats(const Refiner::Impl& f, const Mesh& start, const Mesh& out) {
   DisplacementStats s;

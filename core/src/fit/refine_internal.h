@@ -11,6 +11,7 @@
 #include "bodyfit/halfedge.h"
 #include "bodyfit/refine.h"
 #include "geometry/plane_cut.h"
+#include "util/stopwatch.h"
 
 namespace bodyfit {
 
@@ -44,16 +45,7 @@ struct Refiner::Impl {
 
 namespace refine_detail {
 
-class Clock {
- public:
-  double ms() const {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
-        .count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-};
+using Clock = Stopwatch;
 
 // A checked target with its tolerance and the scale that makes residuals dimensionless (in
 // tolerances), so millimetres and kilograms weigh alike in the solvers.

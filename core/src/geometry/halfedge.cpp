@@ -12,15 +12,10 @@
 #include <string>
 #include <utility>
 
+#include "util/text.h"
+
 namespace bodyfit {
 namespace {
-
-template <typename... Args>
-std::string format(const char* fmt, Args... args) {
-  char buffer[256];
-  std::snprintf(buffer, sizeof buffer, fmt, args...);
-  return buffer;
-}
 
 // One half-edge seen as a use of an undirected edge {lo, hi}.
 struct EdgeUse {
@@ -123,9 +118,9 @@ Result<HalfedgeMesh> HalfedgeMesh::build(const Mesh& mesh) {
   BODYFIT_RETURN_IF_ERROR(validateMeshData(mesh));
   if (mesh.vertexCount() >= kInvalid || mesh.indices.size() >= kInvalid) {
     return Status(ErrorCode::kInvalidArgument,
-                  format("mesh is too large for 32-bit half-edge handles (%zu vertices, %zu "
-                         "triangles)",
-                         mesh.vertexCount(), mesh.triangleCount()));
+                  formatText("mesh is too large for 32-bit half-edge handles (%zu vertices, %zu "
+                             "triangles)",
+                             mesh.vertexCount(), mesh.triangleCount()));
   }
   HalfedgeMesh result;
   result.vertexCount_ = static_cast<uint32_t>(mesh.vertexCount());
@@ -138,8 +133,9 @@ Result<HalfedgeMesh> HalfedgeMesh::build(const Mesh& mesh) {
     const uint32_t b = mesh.indices[3 * f + 1];
     const uint32_t c = mesh.indices[3 * f + 2];
     if (a == b || b == c || c == a) {
-      return Status(ErrorCode::kInvalidArgument,
-                    format("triangle %u is degenerate: it repeats vertex %u", f, a == b ? a : c));
+      return Status(
+          ErrorCode::kInvalidArgument,
+          formatText("triangle %u is degenerate: it repeats vertex %u", f, a == b ? a : c));
     }
     result.tip_[3 * f] = b;
     result.tip_[3 * f + 1] = c;
@@ -302,35 +298,39 @@ Status HalfedgeMesh::validate() const {
   }
   if (crowdedEdges > 0) {
     const EdgeUse& use = uses[firstCrowded];
-    return Status(ErrorCode::kTopology,
-                  format("mesh is not edge-manifold: %zu edge(s) shared by more than two faces, "
-                         "first between vertex %u and vertex %u (%zu faces)",
-                         crowdedEdges, use.lo, use.hi, firstCrowdedLast - firstCrowded));
+    return Status(
+        ErrorCode::kTopology,
+        formatText("mesh is not edge-manifold: %zu edge(s) shared by more than two faces, "
+                   "first between vertex %u and vertex %u (%zu faces)",
+                   crowdedEdges, use.lo, use.hi, firstCrowdedLast - firstCrowded));
   }
   if (flippedEdges > 0) {
     const uint32_t h0 = uses[firstFlipped].halfedge;
     const uint32_t h1 = uses[firstFlipped + 1].halfedge;
-    return Status(ErrorCode::kTopology,
-                  format("mesh is not consistently oriented: %zu edge(s) used twice in the same "
-                         "direction, first from vertex %u to vertex %u (faces %u and %u)",
-                         flippedEdges, tail(h0), tip(h0), face(h0), face(h1)));
+    return Status(
+        ErrorCode::kTopology,
+        formatText("mesh is not consistently oriented: %zu edge(s) used twice in the same "
+                   "direction, first from vertex %u to vertex %u (faces %u and %u)",
+                   flippedEdges, tail(h0), tip(h0), face(h0), face(h1)));
   }
 
   const std::size_t boundary = boundaryHalfedgeCount();
   if (boundary > 0) {
     uint32_t h = 0;
     while (!isBoundary(h)) ++h;
-    return Status(ErrorCode::kTopology,
-                  format("mesh is open: %zu boundary half-edges, first from vertex %u to vertex %u",
-                         boundary, tail(h), tip(h)));
+    return Status(
+        ErrorCode::kTopology,
+        formatText("mesh is open: %zu boundary half-edges, first from vertex %u to vertex %u",
+                   boundary, tail(h), tip(h)));
   }
 
   const std::vector<uint32_t> pinched = nonManifoldVertices(*this);
   if (!pinched.empty()) {
-    return Status(ErrorCode::kTopology,
-                  format("mesh is not vertex-manifold: %zu vertex(es) whose faces do not form one "
-                         "fan, first vertex %u",
-                         pinched.size(), pinched.front()));
+    return Status(
+        ErrorCode::kTopology,
+        formatText("mesh is not vertex-manifold: %zu vertex(es) whose faces do not form one "
+                   "fan, first vertex %u",
+                   pinched.size(), pinched.front()));
   }
   return Status::ok();
 }

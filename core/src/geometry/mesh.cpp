@@ -5,27 +5,20 @@
 #include <cstdio>
 #include <string>
 
+#include "util/text.h"
+
 namespace bodyfit {
-namespace {
-
-// snprintf rather than iostream: the core links no stream library (DESIGN.md, layering).
-template <typename... Args>
-std::string format(const char* fmt, Args... args) {
-  char buffer[256];
-  std::snprintf(buffer, sizeof buffer, fmt, args...);
-  return buffer;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 Status validateMeshData(const Mesh& mesh) {
   if (mesh.positions.size() % 3 != 0) {
-    return Status(ErrorCode::kInvalidArgument,
-                  format("positions has %zu floats, not a multiple of 3", mesh.positions.size()));
+    return Status(
+        ErrorCode::kInvalidArgument,
+        formatText("positions has %zu floats, not a multiple of 3", mesh.positions.size()));
   }
   if (mesh.indices.size() % 3 != 0) {
     return Status(ErrorCode::kInvalidArgument,
-                  format("indices has %zu entries, not a multiple of 3", mesh.indices.size()));
+                  formatText("indices has %zu entries, not a multiple of 3", mesh.indices.size()));
   }
   if (mesh.indices.empty()) {
     return Status(ErrorCode::kInvalidArgument, "mesh has no triangles");
@@ -36,8 +29,8 @@ Status validateMeshData(const Mesh& mesh) {
       const float c = mesh.positions[3 * v + axis];
       if (!std::isfinite(c)) {
         return Status(ErrorCode::kInvalidArgument,
-                      format("vertex %zu has a non-finite coordinate (%c = %g)", v, "xyz"[axis],
-                             static_cast<double>(c)));
+                      formatText("vertex %zu has a non-finite coordinate (%c = %g)", v, "xyz"[axis],
+                                 static_cast<double>(c)));
       }
     }
   }
@@ -47,9 +40,9 @@ Status validateMeshData(const Mesh& mesh) {
       const uint32_t index = mesh.indices[3 * t + corner];
       if (index >= vertexCount) {
         return Status(ErrorCode::kInvalidArgument,
-                      format("triangle %zu has vertex index %u out of range (mesh has %zu "
-                             "vertices)",
-                             t, static_cast<unsigned>(index), vertexCount));
+                      formatText("triangle %zu has vertex index %u out of range (mesh has %zu "
+                                 "vertices)",
+                                 t, static_cast<unsigned>(index), vertexCount));
       }
     }
   }
