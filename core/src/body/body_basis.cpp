@@ -1,7 +1,6 @@
 #include "bodyfit/body_basis.h"
 
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -13,11 +12,11 @@ namespace bodyfit {
 namespace {
 
 constexpr char kMagic[8] = {'B', 'F', 'B', 'A', 'S', 'I', 'S', 0};
+constexpr io::ContainerFormat kFormat = {"body basis", "a bodyfit body basis", kMagic,
+                                         kBodyBasisVersion};
 using nlohmann::json;
 
-Status formatError(const std::string& what) {
-  return Status(ErrorCode::kModelFormat, "body basis: " + what);
-}
+Status formatError(const std::string& what) { return io::formatError(kFormat, what); }
 
 std::string formatRange(const SliderInfo& s) {
   std::ostringstream out;
@@ -98,8 +97,7 @@ std::vector<uint8_t> BodyBasis::toBytes() const {
   const std::string text = header.dump();
 
   io::ByteWriter w;
-  w.putBytes(kMagic, sizeof kMagic);
-  w.put(kBodyBasisVersion);
+  w.putMagicAndVersion(kFormat);
   w.put(static_cast<uint32_t>(text.size()));
   w.putBytes(text.data(), text.size());
   w.alignTo4();
@@ -111,24 +109,13 @@ std::vector<uint8_t> BodyBasis::toBytes() const {
     w.putArray(t.offsets);
     w.alignTo4();
   }
-  w.put(fnv1a32(w.bytes().data(), w.size()));
-  return std::move(w.bytes());
+  return w.finishWithChecksum();
 }
 
 Result<BodyBasis> BodyBasis::fromBytes(const uint8_t* data, std::size_t size) {
-  if (data == nullptr || size < sizeof kMagic + 12)
-    return formatError("truncated (" + std::to_string(size) + " bytes)");
-  if (std::memcmp(data, kMagic, sizeof kMagic) != 0) return formatError("wrong magic");
-  uint32_t stored = 0;
-  std::memcpy(&stored, data + size - 4, 4);
-  io::ByteReader r(data + sizeof kMagic, size - sizeof kMagic - 4);
-  uint32_t version = 0, headerBytes = 0;
-  r.get(version);
-  if (version != kBodyBasisVersion)
-    return Status(ErrorCode::kModelVersion, "body basis: format version " +
-                                                std::to_string(version) + ", this build reads " +
-                                                std::to_string(kBodyBasisVersion));
-  if (stored != fnv1a32(data, size - 4)) return formatError("checksum mismatch (corrupt bytes)");
+  BODYFIT_ASSIGN_OR_RETURN(io::ByteReader r, io::openContainer(data, size, kFormat));
+  if (!io::checksumMatches(data, size)) return formatError("checksum mismatch (corrupt bytes)");
+  uint32_t headerBytes = 0;
   std::string text;
   if (!r.get(headerBytes) || !r.getString(headerBytes, text) || !r.alignTo4())
     return formatError("truncated header");

@@ -17,7 +17,8 @@ namespace {
 using ordered_json = nlohmann::ordered_json;
 
 constexpr char kMagic[8] = {'B', 'F', 'M', 'O', 'D', 'E', 'L', 0};
-constexpr std::size_t kPrefixBytes = sizeof kMagic + 8;  // magic, version, header length
+constexpr io::ContainerFormat kFormat = {"shape model", "a bodyfit shape model file", kMagic,
+                                         kShapeModelVersion};
 constexpr const char* kFormatName = "bodyfit shape model";
 // Deep enough for any header this code writes (definitions nest 5 levels), shallow enough that
 // serialising a hostile header again (recursive in nlohmann::json) cannot exhaust the stack.
@@ -25,9 +26,7 @@ constexpr int kMaxHeaderDepth = 32;
 // Bounds that keep every size computation far from overflow (a body has ~13k vertices).
 constexpr uint64_t kMaxCount = uint64_t{1} << 31;
 
-Status formatError(const std::string& what) {
-  return Status(ErrorCode::kModelFormat, "shape model: " + what);
-}
+Status formatError(const std::string& what) { return io::formatError(kFormat, what); }
 
 std::string dumpSafe(const ordered_json& j) {
   return j.dump(-1, ' ', false, ordered_json::error_handler_t::replace);
@@ -38,7 +37,7 @@ std::size_t align4(std::size_t n) { return (n + 3) & ~std::size_t{3}; }
 // The loops over a file's bytes and arrays are kept out of line ([[gnu::noinline]]; in the wasm
 // build Binaryen's inliner also needs wasm/CMakeLists.txt's limit). V8 compiles a wasm function
 // whole, and a hot one again, whole, with its optimising compiler: out of line, what a hot loop
-// makes it recompile is a small function, not fromBytes (25 KB of wasm).
+// makes it recompile is a small function, not the whole reader (docs/performance-notes.md).
 
 // Nesting depth of JSON text, outside strings (a pre-check: the parser itself is iterative).
 [[gnu::noinline]] int jsonDepth(const std::string& text) {
@@ -232,11 +231,13 @@ struct Expected {
   std::vector<uint64_t> shape;
 };
 
+// An array's values from the data section (`section` reads it from its first byte).
 template <typename T>
-std::vector<T> readAs(const uint8_t* base, const InArray& a) {
-  std::vector<T> v(static_cast<std::size_t>(a.count));
-  if (a.count) std::memcpy(v.data(), base + a.offset, static_cast<std::size_t>(a.bytes));
-  return v;
+Status readAs(io::ByteReader section, const InArray& a, std::vector<T>& out) {
+  if (!section.seek(static_cast<std::size_t>(a.offset)) ||
+      !section.getArray(static_cast<std::size_t>(a.count), out))
+    return formatError("truncated: array '" + a.name + "'");
+  return Status::ok();
 }
 
 template <typename T>
@@ -263,14 +264,267 @@ template <typename T>
 }
 
 /** A row-major f64 array of the file as a rows × cols matrix; its values must be finite. */
-[[gnu::noinline]] Status readF64Matrix(const uint8_t* base, const InArray& a, const char* name,
+[[gnu::noinline]] Status readF64Matrix(const io::ByteReader& section, const InArray& a,
                                        uint64_t rows, uint64_t cols, Eigen::MatrixXd& out) {
-  const std::vector<double> values = readAs<double>(base, a);
-  BODYFIT_RETURN_IF_ERROR(checkFinite(values, name));
+  std::vector<double> values;
+  BODYFIT_RETURN_IF_ERROR(readAs(section, a, values));
+  BODYFIT_RETURN_IF_ERROR(checkFinite(values, a.name));
   out.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
   for (uint64_t r = 0; r < rows; ++r)
     for (uint64_t c = 0; c < cols; ++c)
       out(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = values[r * cols + c];
+  return Status::ok();
+}
+
+// ---------------------------------------------------------------- fromBytes, step by step
+
+// The file as far as fromBytes reads it before the fields: the header JSON, its array table, and
+// the data section the table points into.
+struct FileLayout {
+  ordered_json header;
+  std::vector<InArray> arrays;
+  const uint8_t* data = nullptr;  // the data section
+  std::size_t dataBytes = 0;
+};
+
+// The header text: what the table is parsed from. `truncated` as parseArrayTable sets it.
+Status parseHeader(const std::string& text, std::size_t dataLimit, FileLayout& out,
+                   bool& truncated) {
+  if (jsonDepth(text) > kMaxHeaderDepth) return formatError("header JSON nests too deep");
+  out.header = ordered_json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (out.header.is_discarded() || !out.header.is_object())
+    return formatError("header is not a JSON object");
+  const ordered_json* table = nullptr;
+  BODYFIT_RETURN_IF_ERROR(Header(out.header).array("arrays", table));
+  return parseArrayTable(*table, dataLimit, out.arrays, truncated);
+}
+
+// The envelope, the header and its array table. They are parsed before the checksum is checked,
+// so that a short file is reported as truncated; any other header error waits for the checksum,
+// because a flipped byte is best reported as corruption.
+Result<FileLayout> readLayout(const uint8_t* data, std::size_t size) {
+  BODYFIT_ASSIGN_OR_RETURN(io::ByteReader r, io::openContainer(data, size, kFormat));
+  uint32_t headerBytes = 0;
+  std::string text;
+  if (!r.get(headerBytes))
+    return formatError("truncated (" + std::to_string(size) + " bytes, not even a file header)");
+  if (!r.getString(headerBytes, text))
+    return formatError("truncated: the header needs " + std::to_string(headerBytes) +
+                       " bytes, the file has " + std::to_string(r.remaining()));
+  if (!r.alignTo4()) return formatError("truncated after the header");
+  FileLayout layout;
+  layout.data = data + r.position();
+  layout.dataBytes = r.remaining();
+  bool truncated = false;
+  const Status headerStatus = parseHeader(text, layout.dataBytes, layout, truncated);
+  if (truncated) return headerStatus;
+  if (headerStatus.isOk()) {
+    std::size_t dataEnd = 0;
+    for (const InArray& a : layout.arrays)
+      dataEnd = align4(static_cast<std::size_t>(a.offset + a.bytes));
+    if (dataEnd < layout.dataBytes)
+      return formatError(std::to_string(layout.dataBytes - dataEnd) +
+                         " unexpected bytes after the arrays");
+  }
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+  // The fuzz build skips this so mutated inputs reach the checks below (tests/fuzz/run_fuzz.sh).
+  if (!io::checksumMatches(data, size)) return formatError("checksum mismatch (corrupt bytes)");
+#endif
+  BODYFIT_RETURN_IF_ERROR(headerStatus);
+  return layout;
+}
+
+// The sizes the header gives: V, T, K and M.
+struct Dimensions {
+  uint64_t v = 0, t = 0, k = 0, m = 0;
+  std::string text() const {
+    return "V = " + std::to_string(v) + ", T = " + std::to_string(t) +
+           ", K = " + std::to_string(k) + ", M = " + std::to_string(m);
+  }
+};
+
+// format, units, template, components, training bodies and density.
+Status readHeaderCounts(const Header& h, Dimensions& d, ShapeModel::Parts& p) {
+  std::string format, units;
+  BODYFIT_RETURN_IF_ERROR(h.string("format", format));
+  if (format != kFormatName) return formatError("header format is '" + format + "'");
+  BODYFIT_RETURN_IF_ERROR(h.string("units", units));
+  if (units != "mm") return formatError("units are '" + units + "', this build reads mm");
+  const ordered_json* tmpl = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("template", tmpl));
+  uint64_t n = 0;
+  BODYFIT_RETURN_IF_ERROR(Header(*tmpl, "template").count("vertices", d.v));
+  BODYFIT_RETURN_IF_ERROR(Header(*tmpl, "template").count("triangles", d.t));
+  BODYFIT_RETURN_IF_ERROR(h.count("components", d.k));
+  BODYFIT_RETURN_IF_ERROR(h.count("training_bodies", n, std::numeric_limits<uint32_t>::max()));
+  p.vertexCount = static_cast<uint32_t>(d.v);
+  p.trainingBodies = static_cast<uint32_t>(n);
+  return h.number("density_kg_m3", p.densityKgPerM3);
+}
+
+Status readMeasurementNames(const Header& h, std::vector<std::string>& out) {
+  const ordered_json* names = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.array("measurement_names", names));
+  for (const ordered_json& name : *names) {
+    if (!name.is_string()) return formatError("measurement_names must hold strings");
+    out.push_back(name.get<std::string>());
+  }
+  return Status::ok();
+}
+
+Status readExplainedVariance(const Header& h, uint64_t k, Eigen::VectorXd& out) {
+  const ordered_json* explained = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.array("explained_variance", explained));
+  if (explained->size() != k)
+    return formatError("explained_variance has " + std::to_string(explained->size()) +
+                       " entries for K = " + std::to_string(k) + " components");
+  out.resize(static_cast<Eigen::Index>(k));
+  for (std::size_t i = 0; i < k; ++i) {
+    const ordered_json& e = (*explained)[i];
+    if (!e.is_number() || !std::isfinite(e.get<double>()))
+      return formatError("explained_variance must hold finite numbers");
+    out[static_cast<Eigen::Index>(i)] = e.get<double>();
+  }
+  return Status::ok();
+}
+
+Status readTestSplit(const Header& h, ShapeModel::Parts& p) {
+  const ordered_json *split = nullptr, *indices = nullptr, *ids = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("test_split", split));
+  BODYFIT_RETURN_IF_ERROR(Header(*split, "test_split").array("indices", indices));
+  BODYFIT_RETURN_IF_ERROR(Header(*split, "test_split").array("ids", ids));
+  for (const ordered_json& i : *indices) {
+    if (!i.is_number_unsigned() || i.get<uint64_t>() > std::numeric_limits<uint32_t>::max())
+      return formatError("test_split.indices must hold body indices");
+    p.testIndices.push_back(i.get<uint32_t>());
+  }
+  for (const ordered_json& i : *ids) {
+    if (!i.is_string()) return formatError("test_split.ids must hold strings");
+    p.testIds.push_back(i.get<std::string>());
+  }
+  return Status::ok();
+}
+
+// Every header field but the definitions (read once the arrays are known to fit them).
+Status readHeaderFields(const Header& h, Dimensions& d, std::vector<std::string>& names,
+                        ShapeModel::Parts& p) {
+  BODYFIT_RETURN_IF_ERROR(readHeaderCounts(h, d, p));
+  BODYFIT_RETURN_IF_ERROR(readMeasurementNames(h, names));
+  d.m = names.size();
+  BODYFIT_RETURN_IF_ERROR(readExplainedVariance(h, d.k, p.explainedVariance));
+  const ordered_json* regression = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("regression", regression));
+  BODYFIT_RETURN_IF_ERROR(Header(*regression, "regression").number("ridge_lambda", p.ridgeLambda));
+  BODYFIT_RETURN_IF_ERROR(readTestSplit(h, p));
+  const ordered_json* provenance = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("provenance", provenance));
+  p.provenanceJson = dumpSafe(*provenance);
+  return Status::ok();
+}
+
+const InArray* findArray(const std::vector<InArray>& arrays, const char* name) {
+  for (const InArray& a : arrays)
+    if (a.name == name) return &a;
+  return nullptr;
+}
+
+// Every array present, of the dtype and shape V, T, K, M imply, and no other; the basis may be
+// f32 or i16 (then with its scales).
+Result<const InArray*> checkArrays(const std::vector<InArray>& arrays, const Dimensions& d) {
+  const InArray* basis = findArray(arrays, "basis");
+  if (!basis) return formatError("array 'basis' is missing");
+  if (basis->dtype != Dtype::kF32 && basis->dtype != Dtype::kI16)
+    return formatError("array 'basis' has dtype " + std::string(info(basis->dtype).name) +
+                       ", expected f32 or i16");
+  const uint64_t v = d.v, t = d.t, k = d.k, m = d.m;
+  std::vector<Expected> expected = {
+      {"faces", Dtype::kU32, {t, 3}},          {"mean", Dtype::kF32, {v, 3}},
+      {"basis", basis->dtype, {k, 3 * v}},     {"variances", Dtype::kF64, {k}},
+      {"joint_mean", Dtype::kF64, {k + m}},    {"joint_covariance", Dtype::kF64, {k + m, k + m}},
+      {"regression", Dtype::kF64, {k, m + 1}},
+  };
+  if (basis->dtype == Dtype::kI16)
+    expected.insert(expected.begin() + 3, {"basis_scale", Dtype::kF32, {k}});
+  for (const InArray& a : arrays) {
+    bool knownName = false;
+    for (const Expected& e : expected) knownName |= a.name == e.name;
+    if (!knownName) return formatError("unknown array '" + a.name + "'");
+  }
+  for (const Expected& e : expected) {
+    const InArray* a = findArray(arrays, e.name);
+    if (!a) return formatError("array '" + std::string(e.name) + "' is missing");
+    if (a->dtype != e.dtype)
+      return formatError("array '" + a->name + "' has dtype " + info(a->dtype).name +
+                         ", expected " + info(e.dtype).name);
+    if (a->shape != e.shape)
+      return formatError("array '" + a->name + "' has shape " + shapeText(a->shape) +
+                         ", expected " + shapeText(e.shape) + " (" + d.text() + ")");
+  }
+  return basis;
+}
+
+// The definitions' header object, checked against V before it is parsed, so hostile vertex
+// counts in it cannot make the parser allocate more than the file could describe.
+Result<const ordered_json*> definitionsFor(const Header& h, uint64_t v) {
+  const ordered_json* definitions = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("definitions", definitions));
+  uint64_t definitionVertices = 0;
+  BODYFIT_RETURN_IF_ERROR(
+      Header(*definitions, "definitions").count("vertex_count", definitionVertices));
+  if (definitionVertices != v)
+    return formatError("the measurement definitions are for " + std::to_string(definitionVertices) +
+                       " vertices, the template has " + std::to_string(v));
+  return definitions;
+}
+
+// faces and mean, checked; the f32 basis (an i16 basis is dequantised by the caller, with the
+// scales read here into `basisScale`); the f64 arrays.
+Status readArrays(const FileLayout& layout, const InArray& basis, const Dimensions& d,
+                  ShapeModel::Parts& p, std::vector<float>& basisScale) {
+  const io::ByteReader section(layout.data, layout.dataBytes);
+  auto array = [&](const char* name) -> const InArray& { return *findArray(layout.arrays, name); };
+  BODYFIT_RETURN_IF_ERROR(readAs(section, array("faces"), p.faces));
+  BODYFIT_RETURN_IF_ERROR(checkFaces(p.faces, d.v));
+  std::vector<float> mean;
+  BODYFIT_RETURN_IF_ERROR(readAs(section, array("mean"), mean));
+  BODYFIT_RETURN_IF_ERROR(checkFinite(mean, "mean"));
+  p.mean = toDouble(mean);
+  if (basis.dtype == Dtype::kI16) {
+    BODYFIT_RETURN_IF_ERROR(readAs(section, array("basis_scale"), basisScale));
+    BODYFIT_RETURN_IF_ERROR(checkFinite(basisScale, "basis_scale"));
+    for (float s : basisScale)
+      if (!(s > 0)) return formatError("array 'basis_scale' must be positive");
+    p.basisStorage = BasisStorage::kInt16;
+  } else {
+    std::vector<float> values;
+    BODYFIT_RETURN_IF_ERROR(readAs(section, basis, values));
+    BODYFIT_RETURN_IF_ERROR(checkFinite(values, "basis"));
+    p.basis = Eigen::Map<const Eigen::MatrixXf>(values.data(), static_cast<Eigen::Index>(3 * d.v),
+                                                static_cast<Eigen::Index>(d.k))
+                  .cast<double>();
+    p.basisStorage = BasisStorage::kFloat32;
+  }
+  const uint64_t k = d.k, m = d.m;
+  Eigen::MatrixXd variances, jointMean;
+  BODYFIT_RETURN_IF_ERROR(readF64Matrix(section, array("variances"), k, 1, variances));
+  BODYFIT_RETURN_IF_ERROR(readF64Matrix(section, array("joint_mean"), k + m, 1, jointMean));
+  BODYFIT_RETURN_IF_ERROR(
+      readF64Matrix(section, array("joint_covariance"), k + m, k + m, p.jointCovariance));
+  BODYFIT_RETURN_IF_ERROR(readF64Matrix(section, array("regression"), k, m + 1, p.regression));
+  p.variances = variances.col(0);
+  p.jointMean = jointMean.col(0);
+  return Status::ok();
+}
+
+// The definitions, which must name the measurements measurement_names lists, in its order.
+Status readDefinitions(const ordered_json& definitions, const std::vector<std::string>& names,
+                       ShapeModel::Parts& p) {
+  auto set = MeasurementSet::fromJson(dumpSafe(definitions));
+  if (!set.isOk()) return Status(set.status().code(), "shape model: " + set.status().message());
+  p.definitions = std::move(set).value();
+  std::vector<std::string> defined;
+  for (const MeasurementDefinition& d : p.definitions.measurements) defined.push_back(d.name);
+  if (names != defined) return formatError("measurement_names disagree with the definitions");
   return Status::ok();
 }
 
@@ -329,8 +583,7 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   const std::string text = dumpSafe(h);
 
   io::ByteWriter w;
-  w.putBytes(kMagic, sizeof kMagic);
-  w.put(kShapeModelVersion);
+  w.putMagicAndVersion(kFormat);
   w.put(static_cast<uint32_t>(text.size()));
   w.putBytes(text.data(), text.size());
   w.alignTo4();
@@ -338,222 +591,24 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
     w.putArray(a.bytes);
     w.alignTo4();
   }
-  w.put(fnv1a32(w.bytes().data(), w.size()));
-  return std::move(w.bytes());
+  return w.finishWithChecksum();
 }
 
 Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) {
-  if (data == nullptr || size < kPrefixBytes + 4)
-    return formatError("truncated (" + std::to_string(size) + " bytes, not even a file header)");
-  if (std::memcmp(data, kMagic, sizeof kMagic) != 0)
-    return formatError("wrong magic (not a bodyfit shape model file)");
-  uint32_t version = 0, headerBytes = 0;
-  std::memcpy(&version, data + 8, 4);
-  std::memcpy(&headerBytes, data + 12, 4);
-  if (version != kShapeModelVersion)
-    return Status(ErrorCode::kModelVersion, "shape model: format version " +
-                                                std::to_string(version) + ", this build reads " +
-                                                std::to_string(kShapeModelVersion));
-  const std::size_t body = size - 4;  // everything before the checksum
-  if (headerBytes > body - kPrefixBytes)
-    return formatError("truncated: the header needs " + std::to_string(headerBytes) +
-                       " bytes, the file has " + std::to_string(body - kPrefixBytes));
-  const std::size_t dataStart = align4(kPrefixBytes + headerBytes);
-  if (dataStart > body) return formatError("truncated after the header");
-  // The header and its array table are parsed before the checksum is checked, so that a short
-  // file is reported as truncated; any other header error waits for the checksum, because a
-  // flipped byte is best reported as corruption.
-  const std::string text(reinterpret_cast<const char*>(data + kPrefixBytes), headerBytes);
-  Status headerStatus;
-  ordered_json header;
-  std::vector<InArray> arrays;
-  bool truncated = false;
-  if (jsonDepth(text) > kMaxHeaderDepth) {
-    headerStatus = formatError("header JSON nests too deep");
-  } else {
-    header = ordered_json::parse(text, nullptr, /*allow_exceptions=*/false);
-    const ordered_json* table = nullptr;
-    if (header.is_discarded() || !header.is_object())
-      headerStatus = formatError("header is not a JSON object");
-    else if (Status s = Header(header).array("arrays", table); !s.isOk())
-      headerStatus = s;
-    else
-      headerStatus = parseArrayTable(*table, body - dataStart, arrays, truncated);
-  }
-  if (truncated) return headerStatus;
-  if (headerStatus.isOk()) {
-    std::size_t dataEnd = 0;
-    for (const InArray& a : arrays) dataEnd = align4(static_cast<std::size_t>(a.offset + a.bytes));
-    if (dataStart + dataEnd < body)
-      return formatError(std::to_string(body - dataStart - dataEnd) +
-                         " unexpected bytes after the arrays");
-  }
-  uint32_t stored = 0;
-  std::memcpy(&stored, data + body, 4);
-#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
-  // The fuzz build skips this so mutated inputs reach the checks below (tests/fuzz/run_fuzz.sh).
-  if (stored != fnv1a32(data, body)) return formatError("checksum mismatch (corrupt bytes)");
-#else
-  (void)stored;
-#endif
-  BODYFIT_RETURN_IF_ERROR(headerStatus);
-  const Header h(header);
-
-  std::string format, units;
-  BODYFIT_RETURN_IF_ERROR(h.string("format", format));
-  if (format != kFormatName) return formatError("header format is '" + format + "'");
-  BODYFIT_RETURN_IF_ERROR(h.string("units", units));
-  if (units != "mm") return formatError("units are '" + units + "', this build reads mm");
-  const ordered_json* tmpl = nullptr;
-  BODYFIT_RETURN_IF_ERROR(h.object("template", tmpl));
-  uint64_t v = 0, t = 0, k = 0, n = 0;
-  BODYFIT_RETURN_IF_ERROR(Header(*tmpl, "template").count("vertices", v));
-  BODYFIT_RETURN_IF_ERROR(Header(*tmpl, "template").count("triangles", t));
-  BODYFIT_RETURN_IF_ERROR(h.count("components", k));
-  BODYFIT_RETURN_IF_ERROR(h.count("training_bodies", n, std::numeric_limits<uint32_t>::max()));
+  BODYFIT_ASSIGN_OR_RETURN(FileLayout layout, readLayout(data, size));
+  const Header h(layout.header);
+  Dimensions d;
+  std::vector<std::string> names;
   Parts p;
-  p.vertexCount = static_cast<uint32_t>(v);
-  p.trainingBodies = static_cast<uint32_t>(n);
-  BODYFIT_RETURN_IF_ERROR(h.number("density_kg_m3", p.densityKgPerM3));
-
-  const ordered_json* names = nullptr;
-  BODYFIT_RETURN_IF_ERROR(h.array("measurement_names", names));
-  std::vector<std::string> measurementNames;
-  for (const ordered_json& name : *names) {
-    if (!name.is_string()) return formatError("measurement_names must hold strings");
-    measurementNames.push_back(name.get<std::string>());
-  }
-  const uint64_t m = measurementNames.size();
-
-  const ordered_json* explained = nullptr;
-  BODYFIT_RETURN_IF_ERROR(h.array("explained_variance", explained));
-  if (explained->size() != k)
-    return formatError("explained_variance has " + std::to_string(explained->size()) +
-                       " entries for K = " + std::to_string(k) + " components");
-  p.explainedVariance.resize(static_cast<Eigen::Index>(k));
-  for (std::size_t i = 0; i < k; ++i) {
-    const ordered_json& e = (*explained)[i];
-    if (!e.is_number() || !std::isfinite(e.get<double>()))
-      return formatError("explained_variance must hold finite numbers");
-    p.explainedVariance[static_cast<Eigen::Index>(i)] = e.get<double>();
-  }
-
-  const ordered_json* regression = nullptr;
-  BODYFIT_RETURN_IF_ERROR(h.object("regression", regression));
-  BODYFIT_RETURN_IF_ERROR(Header(*regression, "regression").number("ridge_lambda", p.ridgeLambda));
-
-  const ordered_json *split = nullptr, *indices = nullptr, *ids = nullptr;
-  BODYFIT_RETURN_IF_ERROR(h.object("test_split", split));
-  BODYFIT_RETURN_IF_ERROR(Header(*split, "test_split").array("indices", indices));
-  BODYFIT_RETURN_IF_ERROR(Header(*split, "test_split").array("ids", ids));
-  for (const ordered_json& i : *indices) {
-    if (!i.is_number_unsigned() || i.get<uint64_t>() > std::numeric_limits<uint32_t>::max())
-      return formatError("test_split.indices must hold body indices");
-    p.testIndices.push_back(i.get<uint32_t>());
-  }
-  for (const ordered_json& i : *ids) {
-    if (!i.is_string()) return formatError("test_split.ids must hold strings");
-    p.testIds.push_back(i.get<std::string>());
-  }
-
-  const ordered_json* provenance = nullptr;
-  BODYFIT_RETURN_IF_ERROR(h.object("provenance", provenance));
-  p.provenanceJson = dumpSafe(*provenance);
-
-  // Every array present, of the dtype and shape V, T, K, M imply; values finite.
-  const InArray* basisEntry = nullptr;
-  for (const InArray& a : arrays)
-    if (a.name == "basis") basisEntry = &a;
-  if (!basisEntry) return formatError("array 'basis' is missing");
-  if (basisEntry->dtype != Dtype::kF32 && basisEntry->dtype != Dtype::kI16)
-    return formatError("array 'basis' has dtype " + std::string(info(basisEntry->dtype).name) +
-                       ", expected f32 or i16");
-  const bool quantised = basisEntry->dtype == Dtype::kI16;
-  std::vector<Expected> expected = {
-      {"faces", Dtype::kU32, {t, 3}},           {"mean", Dtype::kF32, {v, 3}},
-      {"basis", basisEntry->dtype, {k, 3 * v}}, {"variances", Dtype::kF64, {k}},
-      {"joint_mean", Dtype::kF64, {k + m}},     {"joint_covariance", Dtype::kF64, {k + m, k + m}},
-      {"regression", Dtype::kF64, {k, m + 1}},
-  };
-  if (quantised) expected.insert(expected.begin() + 3, {"basis_scale", Dtype::kF32, {k}});
-  for (const InArray& a : arrays) {
-    bool knownName = false;
-    for (const Expected& e : expected) knownName |= a.name == e.name;
-    if (!knownName) return formatError("unknown array '" + a.name + "'");
-  }
-  const uint8_t* base = data + dataStart;
-  auto entry = [&](const Expected& e) -> const InArray* {
-    for (const InArray& a : arrays)
-      if (a.name == e.name) return &a;
-    return nullptr;
-  };
-  for (const Expected& e : expected) {
-    const InArray* a = entry(e);
-    if (!a) return formatError("array '" + std::string(e.name) + "' is missing");
-    if (a->dtype != e.dtype)
-      return formatError("array '" + a->name + "' has dtype " + info(a->dtype).name +
-                         ", expected " + info(e.dtype).name);
-    if (a->shape != e.shape)
-      return formatError("array '" + a->name + "' has shape " + shapeText(a->shape) +
-                         ", expected " + shapeText(e.shape) + " (V = " + std::to_string(v) +
-                         ", T = " + std::to_string(t) + ", K = " + std::to_string(k) +
-                         ", M = " + std::to_string(m) + ")");
-  }
-
-  // The definitions: checked against V before parsing, so hostile vertex counts in them cannot
-  // make the parser allocate more than the file could describe.
-  const ordered_json* definitions = nullptr;
-  BODYFIT_RETURN_IF_ERROR(h.object("definitions", definitions));
-  uint64_t definitionVertices = 0;
-  BODYFIT_RETURN_IF_ERROR(
-      Header(*definitions, "definitions").count("vertex_count", definitionVertices));
-  if (definitionVertices != v)
-    return formatError("the measurement definitions are for " + std::to_string(definitionVertices) +
-                       " vertices, the template has " + std::to_string(v));
-
-  auto f64Matrix = [&](const char* name, uint64_t rows, uint64_t cols, Eigen::MatrixXd& out) {
-    return readF64Matrix(base, *entry({name, Dtype::kF64, {}}), name, rows, cols, out);
-  };
+  BODYFIT_RETURN_IF_ERROR(readHeaderFields(h, d, names, p));
+  BODYFIT_ASSIGN_OR_RETURN(const InArray* basis, checkArrays(layout.arrays, d));
+  BODYFIT_ASSIGN_OR_RETURN(const ordered_json* definitions, definitionsFor(h, d.v));
   ShapeModel model;
-  p.faces = readAs<uint32_t>(base, *entry({"faces", Dtype::kU32, {}}));
-  BODYFIT_RETURN_IF_ERROR(checkFaces(p.faces, v));
-  const std::vector<float> mean = readAs<float>(base, *entry({"mean", Dtype::kF32, {}}));
-  BODYFIT_RETURN_IF_ERROR(checkFinite(mean, "mean"));
-  p.mean = toDouble(mean);
-  if (quantised) {
-    model.basisScale_ = readAs<float>(base, *entry({"basis_scale", Dtype::kF32, {}}));
-    BODYFIT_RETURN_IF_ERROR(checkFinite(model.basisScale_, "basis_scale"));
-    for (float s : model.basisScale_)
-      if (!(s > 0)) return formatError("array 'basis_scale' must be positive");
-    p.basisStorage = BasisStorage::kInt16;
-  } else {
-    const std::vector<float> basis = readAs<float>(base, *basisEntry);
-    BODYFIT_RETURN_IF_ERROR(checkFinite(basis, "basis"));
-    p.basis = Eigen::Map<const Eigen::MatrixXf>(basis.data(), static_cast<Eigen::Index>(3 * v),
-                                                static_cast<Eigen::Index>(k))
-                  .cast<double>();
-    p.basisStorage = BasisStorage::kFloat32;
-  }
-  Eigen::MatrixXd variances, jointMean;
-  BODYFIT_RETURN_IF_ERROR(f64Matrix("variances", k, 1, variances));
-  BODYFIT_RETURN_IF_ERROR(f64Matrix("joint_mean", k + m, 1, jointMean));
-  BODYFIT_RETURN_IF_ERROR(f64Matrix("joint_covariance", k + m, k + m, p.jointCovariance));
-  BODYFIT_RETURN_IF_ERROR(f64Matrix("regression", k, m + 1, p.regression));
-  p.variances = variances.col(0);
-  p.jointMean = jointMean.col(0);
-
-  auto set = MeasurementSet::fromJson(dumpSafe(*definitions));
-  if (!set.isOk()) return Status(set.status().code(), "shape model: " + set.status().message());
-  p.definitions = std::move(set).value();
-  if (measurementNames != [&] {
-        std::vector<std::string> defined;
-        for (const MeasurementDefinition& d : p.definitions.measurements) defined.push_back(d.name);
-        return defined;
-      }())
-    return formatError("measurement_names disagree with the definitions");
-
+  BODYFIT_RETURN_IF_ERROR(readArrays(layout, *basis, d, p, model.basisScale_));
+  BODYFIT_RETURN_IF_ERROR(readDefinitions(*definitions, names, p));
   model.parts_ = std::move(p);
-  if (quantised) model.dequantiseBasis(base + basisEntry->offset);
+  if (model.parts_.basisStorage == BasisStorage::kInt16)
+    model.dequantiseBasis(layout.data + basis->offset);
   if (std::string why = inconsistency(model.parts_); !why.empty()) return formatError(why);
   return model;
 }
