@@ -9,7 +9,6 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -20,6 +19,7 @@
 
 #include "bodyfit/body_jacobian.h"
 #include "population/self_intersection.h"
+#include "util/stopwatch.h"
 
 namespace bodyfit::population {
 namespace {
@@ -28,11 +28,6 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using nlohmann::json;
 using nlohmann::ordered_json;
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // splitmix64 (Steele, Lea & Flood 2014): seeds per candidate from (seed, sex, stream, index).
 uint64_t splitmix(uint64_t x) {
@@ -378,7 +373,7 @@ struct FitContext {
 
 FitOutcome fitOne(const FitContext& ctx, const Targets& targets, const VectorXd& target,
                   const VectorXd& prior, const VectorXd& features, Rng& rng) {
-  const auto t0 = Clock::now();
+  const Stopwatch watch;
   Problem problem(*ctx.jac, *ctx.measurer, ctx.base, ctx.free, targets, target, prior,
                   ctx.priorWeight);
   FitOutcome best;
@@ -421,7 +416,7 @@ FitOutcome fitOne(const FitContext& ctx, const Targets& targets, const VectorXd&
     const auto m = static_cast<Eigen::Index>(problem.measurements());
     best.stats.rmsResidualSd = std::sqrt(bestR.head(m).squaredNorm() / static_cast<double>(m));
   }
-  best.stats.seconds = secondsSince(t0);
+  best.stats.seconds = watch.seconds();
   return best;
 }
 
@@ -585,29 +580,97 @@ SliderValues bodySliders(const Population& population, std::size_t i) {
   return values;
 }
 
-Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measurer,
-                                   const AnsurStats& stats, const PopulationOptions& options) {
-  const auto tStart = Clock::now();
+namespace {
+
+// ---------------------------------------------------------------- buildPopulation, step by step
+
+Status checkOptions(const PopulationOptions& options) {
   if (options.n == 0 || options.threads < 1 || !(options.priorWeight >= 0) ||
       !(options.acceptSd > 0) || options.restarts < 0 || options.maxIterations < 1 ||
       options.redraws < 0 || options.redraws > static_cast<int>(std::size(kRedrawAlpha)))
     return Status(ErrorCode::kInvalidArgument,
                   "population: n, threads and maxIterations must be ≥ 1, restarts ≥ 0, "
                   "redraws in [0, 3], priorWeight ≥ 0, acceptSd > 0");
-  BODYFIT_ASSIGN_OR_RETURN(BodyJacobian jac, BodyJacobian::create(basis));
-  BODYFIT_ASSIGN_OR_RETURN(
-      SelfIntersectionChecker checker,
-      SelfIntersectionChecker::create(basis.templateMesh(), measurer.definitions()));
-  Population pop;
-  pop.sex = stats.sex;
-  pop.seed = options.seed;
-  pop.options = options;
-  pop.options.progress = nullptr;
-  pop.sliders = freeSliders(stats.sex);
-  for (const std::string& extra : options.extraSliders) pop.sliders.push_back({extra, -1, 1, 0});
-  for (SliderSpec& spec : pop.sliders) {
-    auto it = options.boundOverrides.find(spec.name);
-    if (it == options.boundOverrides.end()) continue;
+  return Status::ok();
+}
+
+// One population's build: the set-up its steps share, then the pilot, the candidates and the
+// tally (buildPopulation lists them in order).
+class Builder {
+ public:
+  Builder(const BodyBasis& basis, const Measurer& measurer, const AnsurStats& stats,
+          const PopulationOptions& options, const BodyJacobian& jac,
+          const SelfIntersectionChecker& checker)
+      : basis_(basis),
+        measurer_(measurer),
+        stats_(stats),
+        options_(options),
+        jac_(jac),
+        checker_(checker) {}
+
+  Status chooseSliders();
+  Status chooseMeasurements();
+  Status makeFitContexts();
+  // The pilot: shape-only fits from the prior. They calibrate the density (kFit) and give the
+  // warm start of every population fit.
+  Status runPilot();
+  Status runCandidates();
+  Population finish();
+
+ private:
+  Targets makeTargets(bool withMass, double density) const;
+  VectorXd standardNormalDraw(Candidate& c, uint64_t stream, std::size_t index, int redraw,
+                              Rng& rng) const;
+  void attempt(const FitContext& fc, const Targets& targets, const VectorXd& target,
+               const VectorXd& prior, bool withMass, double density, Rng& rng, Candidate& c) const;
+  Candidate runCandidate(uint64_t stream, std::size_t index, int redraw, const Targets& targets,
+                         bool withMass, double density) const;
+  std::vector<Candidate> runBatch(uint64_t stream, std::size_t begin, std::size_t end,
+                                  const Targets& targets, bool withMass, double density,
+                                  int redraws);
+  DensityCalibration calibrate(const std::vector<const Candidate*>& bodies) const;
+  void warmStart(const std::vector<const Candidate*>& pilotOk);
+  void tally();
+
+  const BodyBasis& basis_;
+  const Measurer& measurer_;
+  const AnsurStats& stats_;
+  const PopulationOptions& options_;
+  const BodyJacobian& jac_;
+  const SelfIntersectionChecker& checker_;
+  Population pop_;
+  // Sampled variables: every ANSUR measurement the measurer has, then age.
+  std::vector<int> sampled_;  // indices into stats
+  std::vector<int> measurerIndex_;
+  int bodyMass_ = -1;
+  std::vector<bool> fitted_;
+  Eigen::Index dims_ = 0;
+  MatrixXd cov_, L_;
+  VectorXd mu_;
+  double massDefinitionDensity_ = 0;
+  FitContext ctx_, tight_;
+  Eigen::Index n_ = 0;  // free sliders
+  MatrixXd pilotDraws_, populationDraws_;
+  std::mutex progressMutex_;
+  std::size_t done_ = 0, total_ = 0;
+  // After the pilot: the density and the targets of the population fits.
+  std::vector<Candidate> pilot_;
+  double density_ = 0;
+  bool withMass_ = false;
+  Targets shapeTargets_, targets_;
+  std::vector<Candidate> all_;  // every candidate run, in (index, redraw) order
+};
+
+Status Builder::chooseSliders() {
+  pop_.sex = stats_.sex;
+  pop_.seed = options_.seed;
+  pop_.options = options_;
+  pop_.options.progress = nullptr;
+  pop_.sliders = freeSliders(stats_.sex);
+  for (const std::string& extra : options_.extraSliders) pop_.sliders.push_back({extra, -1, 1, 0});
+  for (SliderSpec& spec : pop_.sliders) {
+    auto it = options_.boundOverrides.find(spec.name);
+    if (it == options_.boundOverrides.end()) continue;
     if (!(it->second.first < it->second.second))
       return Status(ErrorCode::kInvalidArgument,
                     "population: empty bounds for '" + spec.name + "'");
@@ -615,345 +678,392 @@ Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measu
     spec.hi = it->second.second;
     spec.prior = std::clamp(spec.prior, spec.lo, spec.hi);
   }
-  pop.fixed = fixedSliders(stats.sex);
+  pop_.fixed = fixedSliders(stats_.sex);
+  return Status::ok();
+}
 
-  // Sampled variables: every ANSUR measurement the measurer has, then age.
-  std::vector<int> sampled;  // indices into stats
-  std::vector<int> measurerIndex;
-  int bodyMass = -1;
-  for (std::size_t i = 0; i < stats.names.size(); ++i) {
-    if (stats.names[i] == "age") continue;
-    const int m = measurer.indexOf(stats.names[i]);
+Status Builder::chooseMeasurements() {
+  for (std::size_t i = 0; i < stats_.names.size(); ++i) {
+    if (stats_.names[i] == "age") continue;
+    const int m = measurer_.indexOf(stats_.names[i]);
     if (m < 0)
       return Status(
           ErrorCode::kInvalidArgument,
-          "population: the measurement definitions lack ANSUR's '" + stats.names[i] + "'");
-    if (stats.names[i] == "body_mass") bodyMass = static_cast<int>(pop.measurementNames.size());
-    sampled.push_back(static_cast<int>(i));
-    measurerIndex.push_back(m);
-    pop.measurementNames.push_back(stats.names[i]);
+          "population: the measurement definitions lack ANSUR's '" + stats_.names[i] + "'");
+    if (stats_.names[i] == "body_mass") bodyMass_ = static_cast<int>(pop_.measurementNames.size());
+    sampled_.push_back(static_cast<int>(i));
+    measurerIndex_.push_back(m);
+    pop_.measurementNames.push_back(stats_.names[i]);
   }
-  std::vector<bool> fitted(pop.measurementNames.size(), true);
-  for (const std::string& name : options.unfitted) {
-    auto it = std::find(pop.measurementNames.begin(), pop.measurementNames.end(), name);
-    if (it == pop.measurementNames.end())
+  fitted_.assign(pop_.measurementNames.size(), true);
+  for (const std::string& name : options_.unfitted) {
+    auto it = std::find(pop_.measurementNames.begin(), pop_.measurementNames.end(), name);
+    if (it == pop_.measurementNames.end())
       return Status(ErrorCode::kInvalidArgument,
                     "population: cannot leave out '" + name + "': not an ANSUR measurement");
-    fitted[it - pop.measurementNames.begin()] = false;
+    fitted_[it - pop_.measurementNames.begin()] = false;
   }
-  const int ageIndex = stats.indexOf("age");
-  if (bodyMass < 0 || ageIndex < 0)
+  const int ageIndex = stats_.indexOf("age");
+  if (bodyMass_ < 0 || ageIndex < 0)
     return Status(ErrorCode::kInvalidArgument, "population: ANSUR statistics lack body_mass / age");
-  sampled.push_back(ageIndex);
-  const auto dims = static_cast<Eigen::Index>(sampled.size());
-  MatrixXd cov(dims, dims);
-  VectorXd mu(dims);
-  for (Eigen::Index a = 0; a < dims; ++a) {
-    mu[a] = stats.mean[sampled[a]];
-    for (Eigen::Index b = 0; b < dims; ++b) cov(a, b) = stats.covariance(sampled[a], sampled[b]);
+  sampled_.push_back(ageIndex);
+  dims_ = static_cast<Eigen::Index>(sampled_.size());
+  cov_.resize(dims_, dims_);
+  mu_.resize(dims_);
+  for (Eigen::Index a = 0; a < dims_; ++a) {
+    mu_[a] = stats_.mean[sampled_[a]];
+    for (Eigen::Index b = 0; b < dims_; ++b)
+      cov_(a, b) = stats_.covariance(sampled_[a], sampled_[b]);
   }
-  Eigen::LLT<MatrixXd> llt(cov);
+  Eigen::LLT<MatrixXd> llt(cov_);
   if (llt.info() != Eigen::Success)
     return Status(ErrorCode::kInvalidArgument,
                   "population: the ANSUR covariance is not positive "
                   "definite");
-  const MatrixXd L = llt.matrixL();
-  const double massDefinitionDensity =
-      measurer.definitions().measurements[measurerIndex[bodyMass]].densityKgPerM3;
+  L_ = llt.matrixL();
+  massDefinitionDensity_ =
+      measurer_.definitions().measurements[measurerIndex_[bodyMass_]].densityKgPerM3;
+  return Status::ok();
+}
 
-  // Fit context.
-  FitContext ctx;
-  ctx.jac = &jac;
-  ctx.measurer = &measurer;
-  BODYFIT_ASSIGN_OR_RETURN(ctx.base, jac.sliderVector(pop.fixed));
-  ctx.specs = pop.sliders;
-  ctx.options = &options;
-  const auto n = static_cast<Eigen::Index>(pop.sliders.size());
-  ctx.lo.resize(n);
-  ctx.priorWeight.resize(n);
-  ctx.hi.resize(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const int j = jac.sliderIndex(pop.sliders[k].name);
+Status Builder::makeFitContexts() {
+  ctx_.jac = &jac_;
+  ctx_.measurer = &measurer_;
+  BODYFIT_ASSIGN_OR_RETURN(ctx_.base, jac_.sliderVector(pop_.fixed));
+  ctx_.specs = pop_.sliders;
+  ctx_.options = &options_;
+  n_ = static_cast<Eigen::Index>(pop_.sliders.size());
+  ctx_.lo.resize(n_);
+  ctx_.priorWeight.resize(n_);
+  ctx_.hi.resize(n_);
+  for (Eigen::Index k = 0; k < n_; ++k) {
+    const int j = jac_.sliderIndex(pop_.sliders[k].name);
     if (j < 0)
       return Status(ErrorCode::kInvalidArgument,
-                    "population: the basis has no slider '" + pop.sliders[k].name + "'");
-    ctx.free.push_back(static_cast<uint32_t>(j));
-    ctx.kinks.push_back(jac.kinks(static_cast<uint32_t>(j)));
-    ctx.priorWeight[k] = options.priorWeight * pop.sliders[k].priorScale;
-    ctx.lo[k] = pop.sliders[k].lo;
-    ctx.hi[k] = pop.sliders[k].hi;
+                    "population: the basis has no slider '" + pop_.sliders[k].name + "'");
+    ctx_.free.push_back(static_cast<uint32_t>(j));
+    ctx_.kinks.push_back(jac_.kinks(static_cast<uint32_t>(j)));
+    ctx_.priorWeight[k] = options_.priorWeight * pop_.sliders[k].priorScale;
+    ctx_.lo[k] = pop_.sliders[k].lo;
+    ctx_.hi[k] = pop_.sliders[k].hi;
   }
-
   // The retry context for self-intersecting bodies: modifier ranges shrunk towards their priors
   // by options.tighterRetry (macros keep theirs).
-  FitContext tight = ctx;
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const std::string& name = pop.sliders[k].name;
+  tight_ = ctx_;
+  for (Eigen::Index k = 0; k < n_; ++k) {
+    const std::string& name = pop_.sliders[k].name;
     if (name == "age" || name == "muscle" || name == "weight" || name == "height" ||
         name == "proportions")
       continue;
-    const double prior = std::clamp(pop.sliders[k].prior, ctx.lo[k], ctx.hi[k]);
-    tight.lo[k] = prior + options.tighterRetry * (ctx.lo[k] - prior);
-    tight.hi[k] = prior + options.tighterRetry * (ctx.hi[k] - prior);
+    const double prior = std::clamp(pop_.sliders[k].prior, ctx_.lo[k], ctx_.hi[k]);
+    tight_.lo[k] = prior + options_.tighterRetry * (ctx_.lo[k] - prior);
+    tight_.hi[k] = prior + options_.tighterRetry * (ctx_.hi[k] - prior);
   }
+  pilotDraws_ = momentMatchedDraws(options_.seed, stats_.sex, kPilotStream, options_.pilot, dims_);
+  populationDraws_ =
+      momentMatchedDraws(options_.seed, stats_.sex, kPopulationStream, options_.n, dims_);
+  return Status::ok();
+}
 
-  auto makeTargets = [&](bool withMass, double density) {
-    Targets t;
-    for (std::size_t i = 0; i < measurerIndex.size(); ++i) {
-      const bool mass = static_cast<int>(i) == bodyMass;
-      if ((mass && !withMass) || !fitted[i]) continue;
-      t.measurerIndex.push_back(measurerIndex[i]);
-      t.sd.push_back(stats.sd[sampled[i]]);
-      t.scale.push_back(mass ? density / massDefinitionDensity : 1.0);
-    }
-    return t;
-  };
+Targets Builder::makeTargets(bool withMass, double density) const {
+  Targets t;
+  for (std::size_t i = 0; i < measurerIndex_.size(); ++i) {
+    const bool mass = static_cast<int>(i) == bodyMass_;
+    if ((mass && !withMass) || !fitted_[i]) continue;
+    t.measurerIndex.push_back(measurerIndex_[i]);
+    t.sd.push_back(stats_.sd[sampled_[i]]);
+    t.scale.push_back(mass ? density / massDefinitionDensity_ : 1.0);
+  }
+  return t;
+}
 
-  const MatrixXd pilotDraws =
-      momentMatchedDraws(options.seed, stats.sex, kPilotStream, options.pilot, dims);
-  const MatrixXd populationDraws =
-      momentMatchedDraws(options.seed, stats.sex, kPopulationStream, options.n, dims);
-  // One candidate: draw, fit, rebuild from rounded sliders, measure, check.
-  auto runCandidate = [&](uint64_t stream, std::size_t index, int redraw, const Targets& targets,
-                          bool withMass, double density) {
-    Candidate c;
-    c.body.index = static_cast<uint32_t>(index);
-    c.body.redraw = redraw;
-    c.body.seed = candidateSeed(options.seed, stats.sex, stream, index);
-    Rng rng(c.body.seed);
-    VectorXd z(dims);
-    // Drawn even when the moment-matched row replaces it: the restarts then see the same rng
-    // stream either way.
-    for (Eigen::Index a = 0; a < dims; ++a) z[a] = rng.normal();
-    const MatrixXd& matched = stream == kPilotStream ? pilotDraws : populationDraws;
-    if (static_cast<Eigen::Index>(index) < matched.rows())
-      z = matched.row(static_cast<Eigen::Index>(index)).transpose();
-    if (redraw > 0) {
-      const double alpha = kRedrawAlpha[redraw - 1];
-      c.body.seed =
-          candidateSeed(options.seed, stats.sex,
-                        stream + kRedrawStreamStep * static_cast<uint64_t>(redraw), index);
-      rng = Rng(c.body.seed);
-      for (Eigen::Index a = 0; a < dims; ++a)
-        z[a] = std::sqrt(1 - alpha * alpha) * z[a] + alpha * rng.normal();
-    }
-    const VectorXd x = mu + L * z;
-    c.body.target.assign(x.data(), x.data() + dims - 1);
-    for (double& v : c.body.target) v = roundTo(v, 0.01);
-    c.body.target[bodyMass] = roundTo(x[bodyMass], 0.001);
-    c.body.ageYears = roundTo(x[dims - 1], 0.01);
-    VectorXd target(static_cast<Eigen::Index>(targets.measurerIndex.size()));
-    for (Eigen::Index i = 0, k = 0; i < dims - 1; ++i)
-      if ((withMass || i != bodyMass) && fitted[i]) target[k++] = c.body.target[i];
-    VectorXd prior(n);
-    for (Eigen::Index k = 0; k < n; ++k) prior[k] = pop.sliders[k].prior;
-    prior[0] = ageSlider(c.body.ageYears);  // freeSliders() starts with age
-    c.features.resize(dims + 1);
-    for (Eigen::Index a = 0; a < dims; ++a) c.features[a] = (x[a] - mu[a]) / std::sqrt(cov(a, a));
-    c.features[dims] = 1;
-    // One attempt within `fc`'s bounds: fit, rebuild from the rounded sliders, measure, check.
-    auto attempt = [&](const FitContext& fc) {
-      const FitOutcome fit = fitOne(fc, targets, target, prior, c.features, rng);
-      const int iterations = c.body.fit.iterations, evaluations = c.body.fit.evaluations;
-      const double seconds = c.body.fit.seconds;
-      c.body.fit = fit.stats;
-      c.body.fit.iterations += iterations;
-      c.body.fit.evaluations += evaluations;
-      c.body.fit.seconds += seconds;
-      c.fitted = c.intersects = false;
-      c.report = SelfIntersectionReport();
-      if (!fit.ok) return;
-      c.body.sliders.resize(n);
-      for (Eigen::Index k = 0; k < n; ++k)
-        c.body.sliders[k] = std::clamp(roundTo(fit.theta[k], 1e-6), fc.lo[k], fc.hi[k]);
-      // The stored body: what basis.build() gives for the stored (rounded) sliders.
-      SliderValues values = pop.fixed;
-      for (Eigen::Index k = 0; k < n; ++k) values[pop.sliders[k].name] = c.body.sliders[k];
-      auto mesh = basis.build(values);
-      if (!mesh.isOk()) return;
-      auto measured = measurer.measure(mesh.value());
-      if (!measured.isOk()) return;
-      c.body.achieved.resize(measurerIndex.size());
-      double worst = 0;
-      for (std::size_t i = 0; i < measurerIndex.size(); ++i) {
-        const bool mass = static_cast<int>(i) == bodyMass;
-        const double v =
-            measured.value()[measurerIndex[i]] * (mass ? density / massDefinitionDensity : 1.0);
-        c.body.achieved[i] = roundTo(v, mass ? 0.001 : 0.01);
-        if ((!mass || withMass) && fitted[i])
-          worst = std::max(worst, std::abs(v - c.body.target[i]) / stats.sd[sampled[i]]);
-      }
-      c.body.fit.maxResidualSd = worst;
-      c.fitted = worst < options.acceptSd;
-      if (c.fitted && options.checkIntersections) {
-        const auto t0 = Clock::now();
-        c.report = checker.check(mesh.value());
-        c.checkSeconds += secondsSince(t0);
-        c.intersects = c.report.sameSidePairs + c.report.armInside > 0 ||
-                       c.report.midlineDepthMm > options.contactDepthMm ||
-                       (options.dropFlipped && c.report.flipped > 0);
-      }
-    };
-    attempt(ctx);
-    // Self-intersecting: once more with every modifier's range shrunk towards its prior
-    // (POPULATION.md: prefer tighter bounds over rejecting, which biases the tails; measured,
-    // the dropped women were the small ones: mass −0.9 SD, thigh girth −1.05 SD).
-    if (c.intersects && options.tighterRetry > 0 && options.tighterRetry < 1) {
-      attempt(tight);
-      c.body.fit.tightened = true;
-    }
-    return c;
-  };
+// The candidate's standard-normal draw: its moment-matched row, blended with a fresh draw for a
+// redraw (which also gets its own seed and `rng`).
+VectorXd Builder::standardNormalDraw(Candidate& c, uint64_t stream, std::size_t index, int redraw,
+                                     Rng& rng) const {
+  VectorXd z(dims_);
+  // Drawn even when the moment-matched row replaces it: the restarts then see the same rng
+  // stream either way.
+  for (Eigen::Index a = 0; a < dims_; ++a) z[a] = rng.normal();
+  const MatrixXd& matched = stream == kPilotStream ? pilotDraws_ : populationDraws_;
+  if (static_cast<Eigen::Index>(index) < matched.rows())
+    z = matched.row(static_cast<Eigen::Index>(index)).transpose();
+  if (redraw > 0) {
+    const double alpha = kRedrawAlpha[redraw - 1];
+    c.body.seed = candidateSeed(options_.seed, stats_.sex,
+                                stream + kRedrawStreamStep * static_cast<uint64_t>(redraw), index);
+    rng = Rng(c.body.seed);
+    for (Eigen::Index a = 0; a < dims_; ++a)
+      z[a] = std::sqrt(1 - alpha * alpha) * z[a] + alpha * rng.normal();
+  }
+  return z;
+}
 
-  std::mutex progressMutex;
-  std::size_t done = 0, total = 0;
-  // Candidates begin..end, each followed by up to `redraws` replacements while it is dropped;
-  // returned in (index, redraw) order.
-  auto runBatch = [&](uint64_t stream, std::size_t begin, std::size_t end, const Targets& targets,
-                      bool withMass, double density, int redraws) {
-    std::vector<std::vector<Candidate>> out(end - begin);
-    total += end - begin;
-    parallelFor(begin, end, options.threads, [&](std::size_t i) {
-      for (int r = 0; r <= redraws; ++r) {
-        out[i - begin].push_back(runCandidate(stream, i, r, targets, withMass, density));
-        const Candidate& c = out[i - begin].back();
-        if (c.fitted && !c.intersects) break;
-      }
-      if (options.progress) {
-        std::lock_guard<std::mutex> lock(progressMutex);
-        options.progress(++done, total);
-      }
-    });
-    std::vector<Candidate> flat;
-    for (std::vector<Candidate>& attempts : out)
-      for (Candidate& c : attempts) flat.push_back(std::move(c));
-    return flat;
-  };
+// One attempt within `fc`'s bounds: fit, rebuild from the rounded sliders, measure, check.
+void Builder::attempt(const FitContext& fc, const Targets& targets, const VectorXd& target,
+                      const VectorXd& prior, bool withMass, double density, Rng& rng,
+                      Candidate& c) const {
+  const FitOutcome fit = fitOne(fc, targets, target, prior, c.features, rng);
+  const int iterations = c.body.fit.iterations, evaluations = c.body.fit.evaluations;
+  const double seconds = c.body.fit.seconds;
+  c.body.fit = fit.stats;
+  c.body.fit.iterations += iterations;
+  c.body.fit.evaluations += evaluations;
+  c.body.fit.seconds += seconds;
+  c.fitted = c.intersects = false;
+  c.report = SelfIntersectionReport();
+  if (!fit.ok) return;
+  c.body.sliders.resize(n_);
+  for (Eigen::Index k = 0; k < n_; ++k)
+    c.body.sliders[k] = std::clamp(roundTo(fit.theta[k], 1e-6), fc.lo[k], fc.hi[k]);
+  // The stored body: what basis.build() gives for the stored (rounded) sliders.
+  SliderValues values = pop_.fixed;
+  for (Eigen::Index k = 0; k < n_; ++k) values[pop_.sliders[k].name] = c.body.sliders[k];
+  auto mesh = basis_.build(values);
+  if (!mesh.isOk()) return;
+  auto measured = measurer_.measure(mesh.value());
+  if (!measured.isOk()) return;
+  c.body.achieved.resize(measurerIndex_.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < measurerIndex_.size(); ++i) {
+    const bool mass = static_cast<int>(i) == bodyMass_;
+    const double v =
+        measured.value()[measurerIndex_[i]] * (mass ? density / massDefinitionDensity_ : 1.0);
+    c.body.achieved[i] = roundTo(v, mass ? 0.001 : 0.01);
+    if ((!mass || withMass) && fitted_[i])
+      worst = std::max(worst, std::abs(v - c.body.target[i]) / stats_.sd[sampled_[i]]);
+  }
+  c.body.fit.maxResidualSd = worst;
+  c.fitted = worst < options_.acceptSd;
+  if (c.fitted && options_.checkIntersections) {
+    const Stopwatch watch;
+    c.report = checker_.check(mesh.value());
+    c.checkSeconds += watch.seconds();
+    c.intersects = c.report.sameSidePairs + c.report.armInside > 0 ||
+                   c.report.midlineDepthMm > options_.contactDepthMm ||
+                   (options_.dropFlipped && c.report.flipped > 0);
+  }
+}
 
-  // Density: ρ = Σ V m / Σ V² over shape-only fits (pilot, or the population itself).
-  auto calibrate = [&](const std::vector<const Candidate*>& bodies) {
-    DensityCalibration d;
-    double vm = 0, vv = 0;
-    for (const Candidate* c : bodies) {
-      // achieved body_mass is at the density the candidate was run with (1000 for shape-only).
-      const double volume = c->body.achieved[bodyMass] / massDefinitionDensity;  // m³
-      vm += volume * c->body.target[bodyMass];
-      vv += volume * volume;
-    }
-    d.bodies = bodies.size();
-    if (vv <= 0) return d;
-    d.densityKgPerM3 = vm / vv;
-    double sum = 0, sum2 = 0;
-    for (const Candidate* c : bodies) {
-      const double e = d.densityKgPerM3 * c->body.achieved[bodyMass] / massDefinitionDensity -
-                       c->body.target[bodyMass];
-      sum += e;
-      sum2 += e * e;
-      d.maxAbsResidualKg = std::max(d.maxAbsResidualKg, std::abs(e));
-    }
-    const double k = static_cast<double>(bodies.size());
-    d.meanResidualKg = sum / k;
-    d.sdResidualKg = k > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / k) / (k - 1))) : 0;
-    return d;
-  };
+// One candidate: draw, fit, rebuild from rounded sliders, measure, check.
+Candidate Builder::runCandidate(uint64_t stream, std::size_t index, int redraw,
+                                const Targets& targets, bool withMass, double density) const {
+  Candidate c;
+  c.body.index = static_cast<uint32_t>(index);
+  c.body.redraw = redraw;
+  c.body.seed = candidateSeed(options_.seed, stats_.sex, stream, index);
+  Rng rng(c.body.seed);
+  const VectorXd z = standardNormalDraw(c, stream, index, redraw, rng);
+  const Eigen::Index dims = dims_;
+  const VectorXd x = mu_ + L_ * z;
+  c.body.target.assign(x.data(), x.data() + dims - 1);
+  for (double& v : c.body.target) v = roundTo(v, 0.01);
+  c.body.target[bodyMass_] = roundTo(x[bodyMass_], 0.001);
+  c.body.ageYears = roundTo(x[dims - 1], 0.01);
+  VectorXd target(static_cast<Eigen::Index>(targets.measurerIndex.size()));
+  for (Eigen::Index i = 0, k = 0; i < dims - 1; ++i)
+    if ((withMass || i != bodyMass_) && fitted_[i]) target[k++] = c.body.target[i];
+  VectorXd prior(n_);
+  for (Eigen::Index k = 0; k < n_; ++k) prior[k] = pop_.sliders[k].prior;
+  prior[0] = ageSlider(c.body.ageYears);  // freeSliders() starts with age
+  c.features.resize(dims + 1);
+  for (Eigen::Index a = 0; a < dims; ++a) c.features[a] = (x[a] - mu_[a]) / std::sqrt(cov_(a, a));
+  c.features[dims] = 1;
+  attempt(ctx_, targets, target, prior, withMass, density, rng, c);
+  // Self-intersecting: once more with every modifier's range shrunk towards its prior
+  // (POPULATION.md: prefer tighter bounds over rejecting, which biases the tails; measured,
+  // the dropped women were the small ones: mass −0.9 SD, thigh girth −1.05 SD).
+  if (c.intersects && options_.tighterRetry > 0 && options_.tighterRetry < 1) {
+    attempt(tight_, targets, target, prior, withMass, density, rng, c);
+    c.body.fit.tightened = true;
+  }
+  return c;
+}
 
-  const Targets shapeTargets = makeTargets(false, massDefinitionDensity);
-  double density = massDefinitionDensity;
-  // The pilot: shape-only fits from the prior. They calibrate the density (kFit) and give the
-  // warm start of every population fit.
-  std::vector<Candidate> pilot;
+// Candidates begin..end, each followed by up to `redraws` replacements while it is dropped;
+// returned in (index, redraw) order.
+std::vector<Candidate> Builder::runBatch(uint64_t stream, std::size_t begin, std::size_t end,
+                                         const Targets& targets, bool withMass, double density,
+                                         int redraws) {
+  std::vector<std::vector<Candidate>> out(end - begin);
+  total_ += end - begin;
+  parallelFor(begin, end, options_.threads, [&](std::size_t i) {
+    for (int r = 0; r <= redraws; ++r) {
+      out[i - begin].push_back(runCandidate(stream, i, r, targets, withMass, density));
+      const Candidate& c = out[i - begin].back();
+      if (c.fitted && !c.intersects) break;
+    }
+    if (options_.progress) {
+      std::lock_guard<std::mutex> lock(progressMutex_);
+      options_.progress(++done_, total_);
+    }
+  });
+  std::vector<Candidate> flat;
+  for (std::vector<Candidate>& attempts : out)
+    for (Candidate& c : attempts) flat.push_back(std::move(c));
+  return flat;
+}
+
+// Density: ρ = Σ V m / Σ V² over shape-only fits (pilot, or the population itself).
+DensityCalibration Builder::calibrate(const std::vector<const Candidate*>& bodies) const {
+  const int bodyMass = bodyMass_;
+  DensityCalibration d;
+  double vm = 0, vv = 0;
+  for (const Candidate* c : bodies) {
+    // achieved body_mass is at the density the candidate was run with (1000 for shape-only).
+    const double volume = c->body.achieved[bodyMass] / massDefinitionDensity_;  // m³
+    vm += volume * c->body.target[bodyMass];
+    vv += volume * volume;
+  }
+  d.bodies = bodies.size();
+  if (vv <= 0) return d;
+  d.densityKgPerM3 = vm / vv;
+  double sum = 0, sum2 = 0;
+  for (const Candidate* c : bodies) {
+    const double e = d.densityKgPerM3 * c->body.achieved[bodyMass] / massDefinitionDensity_ -
+                     c->body.target[bodyMass];
+    sum += e;
+    sum2 += e * e;
+    d.maxAbsResidualKg = std::max(d.maxAbsResidualKg, std::abs(e));
+  }
+  const double k = static_cast<double>(bodies.size());
+  d.meanResidualKg = sum / k;
+  d.sdResidualKg = k > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / k) / (k - 1))) : 0;
+  return d;
+}
+
+// The warm start: a ridge regression of the pilot's sliders on its standardised draws.
+void Builder::warmStart(const std::vector<const Candidate*>& pilotOk) {
+  const auto features = dims_ + 1;
+  if (pilotOk.size() < 2 * static_cast<std::size_t>(features)) return;
+  MatrixXd F(static_cast<Eigen::Index>(pilotOk.size()), features);
+  MatrixXd T(static_cast<Eigen::Index>(pilotOk.size()), n_);
+  for (std::size_t i = 0; i < pilotOk.size(); ++i) {
+    F.row(static_cast<Eigen::Index>(i)) = pilotOk[i]->features.transpose();
+    for (Eigen::Index k = 0; k < n_; ++k)
+      T(static_cast<Eigen::Index>(i), k) = pilotOk[i]->body.sliders[k];
+  }
+  MatrixXd A = F.transpose() * F;
+  A.diagonal().head(dims_).array() += 1.0;  // ridge on the standardised features, not the 1
+  ctx_.warm = A.ldlt().solve(F.transpose() * T);
+  tight_.warm = ctx_.warm;
+}
+
+Status Builder::runPilot() {
+  shapeTargets_ = makeTargets(false, massDefinitionDensity_);
+  density_ = massDefinitionDensity_;
   std::vector<const Candidate*> pilotOk;
-  if (options.pilot > 0) {
-    pilot = runBatch(kPilotStream, 0, options.pilot, shapeTargets, false, massDefinitionDensity, 0);
-    for (const Candidate& c : pilot)
+  if (options_.pilot > 0) {
+    pilot_ =
+        runBatch(kPilotStream, 0, options_.pilot, shapeTargets_, false, massDefinitionDensity_, 0);
+    for (const Candidate& c : pilot_)
       if (c.fitted && !c.intersects) pilotOk.push_back(&c);
   }
-  const auto features = dims + 1;
-  if (pilotOk.size() >= 2 * static_cast<std::size_t>(features)) {
-    MatrixXd F(static_cast<Eigen::Index>(pilotOk.size()), features);
-    MatrixXd T(static_cast<Eigen::Index>(pilotOk.size()), n);
-    for (std::size_t i = 0; i < pilotOk.size(); ++i) {
-      F.row(static_cast<Eigen::Index>(i)) = pilotOk[i]->features.transpose();
-      for (Eigen::Index k = 0; k < n; ++k)
-        T(static_cast<Eigen::Index>(i), k) = pilotOk[i]->body.sliders[k];
-    }
-    MatrixXd A = F.transpose() * F;
-    A.diagonal().head(dims).array() += 1.0;  // ridge on the standardised features, not the 1
-    ctx.warm = A.ldlt().solve(F.transpose() * T);
-    tight.warm = ctx.warm;
-  }
-  if (options.mass == MassMode::kFit) {
-    pop.density = calibrate(pilotOk);
-    if (!(pop.density.densityKgPerM3 > 0))
+  warmStart(pilotOk);
+  if (options_.mass == MassMode::kFit) {
+    pop_.density = calibrate(pilotOk);
+    if (!(pop_.density.densityKgPerM3 > 0))
       return Status(ErrorCode::kOptimizationFailed, "population: no pilot body could be fitted");
-    density = pop.density.densityKgPerM3;
+    density_ = pop_.density.densityKgPerM3;
   }
-  const bool withMass = options.mass == MassMode::kFit;
-  const Targets targets = withMass ? makeTargets(true, density) : shapeTargets;
+  withMass_ = options_.mass == MassMode::kFit;
+  targets_ = withMass_ ? makeTargets(true, density_) : shapeTargets_;
+  return Status::ok();
+}
 
-  // Candidates until n are kept; each batch sized by the failure rate so far.
-  std::vector<Candidate> all;
+// Candidates until n are kept; each batch sized by the failure rate so far.
+Status Builder::runCandidates() {
+  const std::size_t n = options_.n;
   std::size_t kept = 0, begin = 0;
-  while (kept < options.n) {
-    if (begin >= 3 * options.n)
+  while (kept < n) {
+    if (begin >= 3 * n)
       return Status(ErrorCode::kOptimizationFailed, "population: only " + std::to_string(kept) +
                                                         " of " + std::to_string(begin) +
                                                         " candidates could be fitted without "
                                                         "self-intersections");
     const double rate = begin == 0 ? 1.0 : std::max(0.05, static_cast<double>(kept) / begin);
-    const std::size_t want = options.n - kept;
+    const std::size_t want = n - kept;
     const std::size_t batch = std::min<std::size_t>(
-        3 * options.n - begin,
-        begin == 0 ? options.n
-                   : std::max<std::size_t>(static_cast<std::size_t>(want / rate * 1.1) + 1,
-                                           static_cast<std::size_t>(2 * options.threads)));
-    std::vector<Candidate> more = runBatch(kPopulationStream, begin, begin + batch, targets,
-                                           withMass, density, options.redraws);
+        3 * n - begin, begin == 0
+                           ? n
+                           : std::max<std::size_t>(static_cast<std::size_t>(want / rate * 1.1) + 1,
+                                                   static_cast<std::size_t>(2 * options_.threads)));
+    std::vector<Candidate> more = runBatch(kPopulationStream, begin, begin + batch, targets_,
+                                           withMass_, density_, options_.redraws);
     begin += batch;
     for (Candidate& c : more) {
       kept += c.fitted && !c.intersects;
-      all.push_back(std::move(c));
+      all_.push_back(std::move(c));
     }
   }
-  // The first n kept by index: independent of batch sizes and threads.
-  for (const Candidate& c : all) {
-    if (pop.bodies.size() == options.n) break;
-    ++pop.candidates;
-    pop.fitSeconds += c.body.fit.seconds;
-    pop.checkSeconds += c.checkSeconds;
-    pop.tightened += c.body.fit.tightened;
+  return Status::ok();
+}
+
+// The first n kept by index: independent of batch sizes and threads; every fitted candidate's
+// checks are counted, dropped or not.
+void Builder::tally() {
+  for (const Candidate& c : all_) {
+    if (pop_.bodies.size() == options_.n) break;
+    ++pop_.candidates;
+    pop_.fitSeconds += c.body.fit.seconds;
+    pop_.checkSeconds += c.checkSeconds;
+    pop_.tightened += c.body.fit.tightened;
     if (!c.fitted) {
-      ++pop.failedFits;
-      pop.failedResidualsSd.push_back(c.body.fit.maxResidualSd);
+      ++pop_.failedFits;
+      pop_.failedResidualsSd.push_back(c.body.fit.maxResidualSd);
       continue;
     }
-    // Every fitted candidate's checks are counted, dropped or not.
-    pop.flippedBodies += c.report.flipped > 0;
-    pop.midlineBodies += c.report.midline > 0;
-    pop.armInsideBodies += c.report.armInside > 0;
-    pop.intersectingBodies += c.report.intersecting > 0;
-    pop.sameSideBodies += c.report.sameSidePairs > 0;
-    pop.cleftOnlyBodies += c.report.cleftPairs > 0 && c.report.sameSidePairs == 0;
-    if (c.report.midline > 0) pop.midlineDepthsMm.push_back(c.report.midlineDepthMm);
+    pop_.flippedBodies += c.report.flipped > 0;
+    pop_.midlineBodies += c.report.midline > 0;
+    pop_.armInsideBodies += c.report.armInside > 0;
+    pop_.intersectingBodies += c.report.intersecting > 0;
+    pop_.sameSideBodies += c.report.sameSidePairs > 0;
+    pop_.cleftOnlyBodies += c.report.cleftPairs > 0 && c.report.sameSidePairs == 0;
+    if (c.report.midline > 0) pop_.midlineDepthsMm.push_back(c.report.midlineDepthMm);
     if (c.intersects) {
-      ++pop.selfIntersecting;
+      ++pop_.selfIntersecting;
       continue;
     }
-    pop.keptWithFlips += c.report.flipped > 0;
-    pop.keptTightened += c.body.fit.tightened;
-    pop.keptRedraws += c.body.redraw > 0;
-    pop.bodies.push_back(c.body);
+    pop_.keptWithFlips += c.report.flipped > 0;
+    pop_.keptTightened += c.body.fit.tightened;
+    pop_.keptRedraws += c.body.redraw > 0;
+    pop_.bodies.push_back(c.body);
   }
-  if (!withMass) {
+}
+
+// The tally, and for shape-only fits the density calibrated on the kept bodies themselves.
+Population Builder::finish() {
+  tally();
+  if (!withMass_) {
     std::vector<const Candidate*> ok;
-    for (const Candidate& c : all)
-      if (c.fitted && !c.intersects && ok.size() < options.n) ok.push_back(&c);
-    pop.density = calibrate(ok);
-    for (PopulationBody& b : pop.bodies)
-      b.achieved[bodyMass] =
-          roundTo(b.achieved[bodyMass] * pop.density.densityKgPerM3 / massDefinitionDensity, 0.001);
+    for (const Candidate& c : all_)
+      if (c.fitted && !c.intersects && ok.size() < options_.n) ok.push_back(&c);
+    pop_.density = calibrate(ok);
+    for (PopulationBody& b : pop_.bodies)
+      b.achieved[bodyMass_] = roundTo(
+          b.achieved[bodyMass_] * pop_.density.densityKgPerM3 / massDefinitionDensity_, 0.001);
   }
-  pop.totalSeconds = secondsSince(tStart);
+  return std::move(pop_);
+}
+
+}  // namespace
+
+Result<Population> buildPopulation(const BodyBasis& basis, const Measurer& measurer,
+                                   const AnsurStats& stats, const PopulationOptions& options) {
+  const Stopwatch watch;
+  BODYFIT_RETURN_IF_ERROR(checkOptions(options));
+  BODYFIT_ASSIGN_OR_RETURN(BodyJacobian jac, BodyJacobian::create(basis));
+  BODYFIT_ASSIGN_OR_RETURN(
+      SelfIntersectionChecker checker,
+      SelfIntersectionChecker::create(basis.templateMesh(), measurer.definitions()));
+  Builder builder(basis, measurer, stats, options, jac, checker);
+  BODYFIT_RETURN_IF_ERROR(builder.chooseSliders());
+  BODYFIT_RETURN_IF_ERROR(builder.chooseMeasurements());
+  BODYFIT_RETURN_IF_ERROR(builder.makeFitContexts());
+  BODYFIT_RETURN_IF_ERROR(builder.runPilot());
+  BODYFIT_RETURN_IF_ERROR(builder.runCandidates());
+  Population pop = builder.finish();
+  pop.totalSeconds = watch.seconds();
   return pop;
 }
 
