@@ -6,6 +6,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -167,15 +168,17 @@ std::vector<uint32_t> legRing(const Body& b, double y, double halfHeight) {
 
 }  // namespace
 
-Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string& packageDir) {
-  BODYFIT_ASSIGN_OR_RETURN(Body b, loadBody(basis, packageDir));
-  Builder L(b);
+namespace {
+
+// The vertex of a landmark found by an earlier step.
+uint32_t vertexOf(const Builder& L, const char* name) { return L.find(name)->vertices[0]; }
+
+// Head and trunk on the midline: top of head, cervicale, navel, crotch, back waist.
+Status findMidline(const Body& b, Builder& L) {
   const double H = b.stature;
   auto y = [&](uint32_t v) { return b.p(v).y(); };
   auto z = [&](uint32_t v) { return b.p(v).z(); };
-  auto x = [&](uint32_t v) { return b.p(v).x(); };
 
-  // --- Head and trunk, on the midline ---------------------------------------------------------
   BODYFIT_ASSIGN_OR_RETURN(uint32_t top,
                            best(
                                b, "top_of_head", [&](uint32_t v) { return b.midline(v); }, y));
@@ -233,6 +236,14 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
                                b, "back_waist", [&](uint32_t v) { return b.backMidline(v); },
                                [&](uint32_t v) { return -std::abs(y(v) - y(navel)); }));
   L.vertex("back_waist", backWaist, "back-midline vertex level with the navel");
+  return Status::ok();
+}
+
+// The neck's plane (front and back points) and the head's.
+Status findNeckAndHead(const Body& b, Builder& L) {
+  auto y = [&](uint32_t v) { return b.p(v).y(); };
+  auto z = [&](uint32_t v) { return b.p(v).z(); };
+  const uint32_t c7 = vertexOf(L, "cervicale");
 
   BODYFIT_ASSIGN_OR_RETURN(uint32_t neckFront,
                            best(
@@ -278,8 +289,16 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
   L.vertex("head_front", headFront,
            "front-midline vertex 30 mm above the eye joints: just "
            "above the brow ridges");
+  return Status::ok();
+}
 
-  // --- Torso levels, left side (+x) ------------------------------------------------------------
+// Torso levels, left side (+x): nipple, buttock, hip.
+Status findTorsoLevels(const Body& b, Builder& L) {
+  const double H = b.stature;
+  auto y = [&](uint32_t v) { return b.p(v).y(); };
+  auto z = [&](uint32_t v) { return b.p(v).z(); };
+  auto x = [&](uint32_t v) { return b.p(v).x(); };
+
   auto breast = b.jointVertices.find("breast.L____tail");
   if (breast == b.jointVertices.end() || breast->second.size() != 1 ||
       breast->second[0] >= b.count())
@@ -306,8 +325,13 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
            "widest point of the hips: most lateral left non-arm vertex within "
            "60 mm of the buttock level");
   L.vertex("hip_r", b.mirror[hipL], "mirror image of hip_l");
+  return Status::ok();
+}
 
-  // --- Arms (prototype landmarks, POPULATION.md; checked to be mirror pairs) ------------------
+// The arms (prototype landmarks, POPULATION.md; checked to be mirror pairs). Returns the sleeve
+// path arm_length takes.
+Result<std::vector<PathPoint>> findArms(const Body& b, Builder& L) {
+  auto x = [&](uint32_t v) { return b.p(v).x(); };
   struct Fixed {
     const char* left;
     const char* right;
@@ -336,8 +360,16 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
               mm(shortfall, 1) +
               " shorter than the two segments on the template (ANSUR II: "
               "9.0 mm women, 10.0 mm men)");
+  return sleeve;
+}
 
-  // --- Legs (left) ------------------------------------------------------------------------------
+// The left leg: knee, limb centres, calf, the narrowest point above the ankle.
+Status findLegs(const Body& b, Builder& L) {
+  auto y = [&](uint32_t v) { return b.p(v).y(); };
+  auto z = [&](uint32_t v) { return b.p(v).z(); };
+  auto x = [&](uint32_t v) { return b.p(v).x(); };
+  const uint32_t crotch = vertexOf(L, "crotch");
+
   const Vector3d knee = joint(b, "lowerleg01.L");
   const Vector3d ankle = joint(b, "foot.L");
   BODYFIT_ASSIGN_OR_RETURN(
@@ -383,32 +415,30 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
   L.mean("ankle_narrow_l", legRing(b, narrowY, 4),
          "mean of the narrowest left-leg ring between 60 and 160 mm above the ankle joint (" +
              mm(narrowY) + " above the floor)");
+  return Status::ok();
+}
 
-  // --- Measurements, in MEASUREMENTS.md order ---------------------------------------------------
-  MeasurementSet& set = L.set();
-  set.vertexCount = b.count();
-  set.armVertices.clear();
-  for (uint32_t v = 0; v < b.count(); ++v)
-    if (b.arm[v]) set.armVertices.push_back(v);
-  auto height = [&](const char* name, const char* lm, const char* what) {
+// The measurement definitions as the landmarks' rules build them.
+class Definitions {
+ public:
+  Definitions(const Body& b, const Builder& L, MeasurementSet& set) : b_(b), L_(L), set_(set) {}
+
+  void height(const char* name, const char* lm, const char* what) {
     MeasurementDefinition m;
     m.name = name, m.kind = MeasurementKind::kHeight, m.a = lm, m.description = what;
     m.allowanceMm = 4;
-    set.measurements.push_back(m);
-  };
-  auto straight = [&](const char* name, const char* a, const char* c, double allowance,
-                      const char* what) {
+    set_.measurements.push_back(m);
+  }
+  void straight(const char* name, const char* a, const char* c, double allowance,
+                const char* what) {
     MeasurementDefinition m;
     m.name = name, m.kind = MeasurementKind::kEuclidean, m.a = a, m.b = c, m.description = what;
     m.allowanceMm = allowance;
-    set.measurements.push_back(m);
-  };
-  BODYFIT_ASSIGN_OR_RETURN(HalfedgeMesh topology, HalfedgeMesh::build(b.mesh));
-  std::vector<bool> midline(b.count());
-  for (uint32_t v = 0; v < b.count(); ++v) midline[v] = b.midline(v);
+    set_.measurements.push_back(m);
+  }
   // `path` given: the definition takes it as it is (arm_length's, cut back by sleevePath).
-  auto geodesic = [&](const char* name, std::vector<std::string> via, bool onMidline,
-                      const char* what, std::vector<PathPoint> path = {}) -> Status {
+  Status geodesic(const char* name, std::vector<std::string> via, bool onMidline, const char* what,
+                  std::vector<PathPoint> path = {}) {
     MeasurementDefinition m;
     m.name = name, m.kind = MeasurementKind::kGeodesic, m.description = what, m.allowanceMm = 5;
     m.via = via;
@@ -417,98 +447,151 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
     // A path on the midline stays on its edges: they lie in the symmetry plane, where the tape
     // runs. Elsewhere the tape takes the shortest way across the faces.
     for (std::size_t k = 0; !given && k + 1 < via.size(); ++k) {
-      const uint32_t from = L.find(via[k])->vertices[0], to = L.find(via[k + 1])->vertices[0];
+      const uint32_t from = L_.find(via[k])->vertices[0], to = L_.find(via[k + 1])->vertices[0];
       std::vector<PathPoint> leg;
       if (onMidline) {
+        BODYFIT_RETURN_IF_ERROR(ensureTopology());
         BODYFIT_ASSIGN_OR_RETURN(std::vector<uint32_t> vertices,
-                                 shortestPath(topology, b.mesh, from, to, midline));
+                                 shortestPath(*topology_, b_.mesh, from, to, midline_));
         for (uint32_t v : vertices) leg.push_back({v, v, 0});
       } else {
-        BODYFIT_ASSIGN_OR_RETURN(leg, shortestSurfacePath(b.mesh, from, to));
+        BODYFIT_ASSIGN_OR_RETURN(leg, shortestSurfacePath(b_.mesh, from, to));
       }
       m.path.insert(m.path.end(), leg.begin() + (m.path.empty() ? 0 : 1), leg.end());
     }
-    set.measurements.push_back(m);
+    set_.measurements.push_back(m);
     return Status::ok();
-  };
-  auto girth = [&](const char* name, GirthPlane plane, const char* reference, double allowance,
-                   const char* what, bool allLoops = false,
-                   MeasurementDefinition::Keep keep = MeasurementDefinition::Keep::kAll) {
+  }
+  void girth(const char* name, GirthPlane plane, const char* reference, double allowance,
+             const char* what, bool allLoops = false,
+             MeasurementDefinition::Keep keep = MeasurementDefinition::Keep::kAll) {
     MeasurementDefinition m;
     m.name = name, m.kind = MeasurementKind::kGirth, m.plane = plane, m.reference = reference;
     m.description = what, m.allowanceMm = allowance, m.allLoops = allLoops;
     m.keep = keep;
-    set.measurements.push_back(m);
-  };
-  using N = GirthPlane::Normal;
-  using Keep = MeasurementDefinition::Keep;
-  auto horizontal = [](const char* origin, double offset = 0) {
-    GirthPlane p;
-    p.normal = N::kVertical, p.origin = origin, p.offsetMm = offset;
-    return p;
-  };
-  auto axis = [](const char* origin, const char* from, const char* to, double offset = 0) {
-    GirthPlane p;
-    p.normal = N::kAxis, p.origin = origin, p.axisFrom = from, p.axisTo = to, p.offsetMm = offset;
-    return p;
-  };
+    set_.measurements.push_back(m);
+  }
+  void add(const MeasurementDefinition& m) { set_.measurements.push_back(m); }
 
-  height("stature", "top_of_head", "floor to the top of the head");
-  height("cervicale_height", "cervicale", "floor to the 7th cervical vertebra");
-  height("waist_height", "navel", "floor to the navel (omphalion)");
-  height("crotch_height", "crotch", "floor to the crotch");
-  height("knee_height", "knee_l", "floor to mid kneecap (left)");
-  straight("shoulder_breadth", "acromion_l", "acromion_r", 4, "acromion to acromion, straight");
-  straight("hip_breadth", "hip_l", "hip_r", 4, "widest breadth of the hips, straight");
-  straight("upper_arm_length", "acromion_l", "radiale_l", 5, "acromion to radiale (left)");
-  straight("forearm_length", "radiale_l", "stylion_l", 5, "radiale to stylion (left)");
-  BODYFIT_RETURN_IF_ERROR(geodesic("arm_length", {"acromion_l", "radiale_l", "sleeve_end_l"}, false,
-                                   "acromion over the elbow to the wrist along the surface, "
-                                   "ending where ANSUR's sleeve outseam does (left; A-pose)",
-                                   sleeve));
-  BODYFIT_RETURN_IF_ERROR(geodesic("back_waist_length", {"cervicale", "back_waist"}, true,
-                                   "cervicale down the back midline to waist (navel) level"));
-  BODYFIT_RETURN_IF_ERROR(geodesic("crotch_length", {"navel", "crotch", "back_waist"}, true,
-                                   "navel through the crotch to the back waist, on the midline"));
+  // The template's half-edges and midline, which midline geodesics follow.
+  Status ensureTopology() {
+    if (topology_) return Status::ok();
+    BODYFIT_ASSIGN_OR_RETURN(HalfedgeMesh topology, HalfedgeMesh::build(b_.mesh));
+    topology_ = std::make_unique<HalfedgeMesh>(std::move(topology));
+    midline_.resize(b_.count());
+    for (uint32_t v = 0; v < b_.count(); ++v) midline_[v] = b_.midline(v);
+    return Status::ok();
+  }
+
+ private:
+  const Body& b_;
+  const Builder& L_;
+  MeasurementSet& set_;
+  std::unique_ptr<HalfedgeMesh> topology_;
+  std::vector<bool> midline_;
+};
+
+using N = GirthPlane::Normal;
+using Keep = MeasurementDefinition::Keep;
+
+GirthPlane horizontal(const char* origin, double offset = 0) {
+  GirthPlane p;
+  p.normal = N::kVertical, p.origin = origin, p.offsetMm = offset;
+  return p;
+}
+
+GirthPlane axis(const char* origin, const char* from, const char* to, double offset = 0) {
+  GirthPlane p;
+  p.normal = N::kAxis, p.origin = origin, p.axisFrom = from, p.axisTo = to, p.offsetMm = offset;
+  return p;
+}
+
+// Heights, breadths, segment lengths and the tape lengths along the surface.
+Status defineLengths(Definitions& d, const std::vector<PathPoint>& sleeve) {
+  d.height("stature", "top_of_head", "floor to the top of the head");
+  d.height("cervicale_height", "cervicale", "floor to the 7th cervical vertebra");
+  d.height("waist_height", "navel", "floor to the navel (omphalion)");
+  d.height("crotch_height", "crotch", "floor to the crotch");
+  d.height("knee_height", "knee_l", "floor to mid kneecap (left)");
+  d.straight("shoulder_breadth", "acromion_l", "acromion_r", 4, "acromion to acromion, straight");
+  d.straight("hip_breadth", "hip_l", "hip_r", 4, "widest breadth of the hips, straight");
+  d.straight("upper_arm_length", "acromion_l", "radiale_l", 5, "acromion to radiale (left)");
+  d.straight("forearm_length", "radiale_l", "stylion_l", 5, "radiale to stylion (left)");
+  BODYFIT_RETURN_IF_ERROR(d.geodesic("arm_length", {"acromion_l", "radiale_l", "sleeve_end_l"},
+                                     false,
+                                     "acromion over the elbow to the wrist along the surface, "
+                                     "ending where ANSUR's sleeve outseam does (left; A-pose)",
+                                     sleeve));
+  BODYFIT_RETURN_IF_ERROR(d.geodesic("back_waist_length", {"cervicale", "back_waist"}, true,
+                                     "cervicale down the back midline to waist (navel) level"));
+  BODYFIT_RETURN_IF_ERROR(d.geodesic("crotch_length", {"navel", "crotch", "back_waist"}, true,
+                                     "navel through the crotch to the back waist, on the midline"));
+  return Status::ok();
+}
+
+// The girths, then body mass.
+void defineGirths(Definitions& d) {
   GirthPlane head;
   head.normal = N::kThrough, head.origin = "head_front", head.through = "head_back";
-  girth("head_circumference", head, "head_front", 4,
-        "through the point above the brow ridges and the back of the head");
+  d.girth("head_circumference", head, "head_front", 4,
+          "through the point above the brow ridges and the back of the head");
   GirthPlane neck;
   neck.normal = N::kThrough, neck.origin = "neck_front", neck.through = "neck_back";
-  girth("neck_circumference", neck, "neck_front", 4,
-        "just below the larynx, in the plane through neck_front and neck_back (normal to the "
-        "neck; a horizontal cut catches the trapezius)");
-  girth("shoulder_circumference", horizontal("acromion_l", -60), "acromion_l", 9,
-        "horizontal around both deltoids, 60 mm below the acromion (A-pose)", true);
-  girth("chest_circumference", horizontal("nipple_l"), "nipple_l", 9,
-        "horizontal at nipple level, torso loop only (arm points dropped)", false, Keep::kTorso);
-  girth("waist_circumference", horizontal("navel"), "navel", 9,
-        "horizontal at the navel (ANSUR's omphalion waist, not ISO's natural waist)");
-  girth("hip_circumference", horizontal("buttock_l"), "buttock_l", 9,
-        "horizontal at the greatest buttock protrusion");
-  girth("thigh_circumference", axis("crotch", "thigh_centre_l", "knee_centre_l", 20),
-        "thigh_centre_l", 9,
-        "20 mm below the crotch, normal to the thigh axis (left; where the "
-        "thighs touch the tape closes along the midline)",
-        false, Keep::kLeft);
-  girth("calf_circumference", axis("calf_l", "knee_centre_l", "ankle_centre_l"), "calf_l", 4,
-        "maximum calf, normal to the lower-leg axis (left)");
-  girth("ankle_circumference", axis("ankle_narrow_l", "knee_centre_l", "ankle_centre_l"),
-        "ankle_narrow_l", 4, "minimum girth above the ankle bones, normal to the lower-leg axis");
-  girth("upper_arm_circumference", axis("upper_arm_mid_l", "acromion_l", "radiale_l"),
-        "upper_arm_mid_l", 4,
-        "relaxed, midway acromion-radiale, normal to the arm (left; arm "
-        "surface only)",
-        false, Keep::kArm);
-  girth("wrist_circumference", axis("stylion_l", "radiale_l", "stylion_l"), "stylion_l", 4,
-        "at the wrist bone, normal to the forearm axis (left)");
+  d.girth("neck_circumference", neck, "neck_front", 4,
+          "just below the larynx, in the plane through neck_front and neck_back (normal to the "
+          "neck; a horizontal cut catches the trapezius)");
+  d.girth("shoulder_circumference", horizontal("acromion_l", -60), "acromion_l", 9,
+          "horizontal around both deltoids, 60 mm below the acromion (A-pose)", true);
+  d.girth("chest_circumference", horizontal("nipple_l"), "nipple_l", 9,
+          "horizontal at nipple level, torso loop only (arm points dropped)", false, Keep::kTorso);
+  d.girth("waist_circumference", horizontal("navel"), "navel", 9,
+          "horizontal at the navel (ANSUR's omphalion waist, not ISO's natural waist)");
+  d.girth("hip_circumference", horizontal("buttock_l"), "buttock_l", 9,
+          "horizontal at the greatest buttock protrusion");
+  d.girth("thigh_circumference", axis("crotch", "thigh_centre_l", "knee_centre_l", 20),
+          "thigh_centre_l", 9,
+          "20 mm below the crotch, normal to the thigh axis (left; where the "
+          "thighs touch the tape closes along the midline)",
+          false, Keep::kLeft);
+  d.girth("calf_circumference", axis("calf_l", "knee_centre_l", "ankle_centre_l"), "calf_l", 4,
+          "maximum calf, normal to the lower-leg axis (left)");
+  d.girth("ankle_circumference", axis("ankle_narrow_l", "knee_centre_l", "ankle_centre_l"),
+          "ankle_narrow_l", 4, "minimum girth above the ankle bones, normal to the lower-leg axis");
+  d.girth("upper_arm_circumference", axis("upper_arm_mid_l", "acromion_l", "radiale_l"),
+          "upper_arm_mid_l", 4,
+          "relaxed, midway acromion-radiale, normal to the arm (left; arm "
+          "surface only)",
+          false, Keep::kArm);
+  d.girth("wrist_circumference", axis("stylion_l", "radiale_l", "stylion_l"), "stylion_l", 4,
+          "at the wrist bone, normal to the forearm axis (left)");
   MeasurementDefinition mass;
   mass.name = "body_mass", mass.kind = MeasurementKind::kVolume, mass.allowanceMm = 1;
   mass.description = "mesh volume times density, kg (density calibrated on the population)";
   mass.densityKgPerM3 = 1000;
-  set.measurements.push_back(mass);
+  d.add(mass);
+}
 
+}  // namespace
+
+Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string& packageDir) {
+  BODYFIT_ASSIGN_OR_RETURN(Body b, loadBody(basis, packageDir));
+  Builder L(b);
+  BODYFIT_RETURN_IF_ERROR(findMidline(b, L));
+  BODYFIT_RETURN_IF_ERROR(findNeckAndHead(b, L));
+  BODYFIT_RETURN_IF_ERROR(findTorsoLevels(b, L));
+  BODYFIT_ASSIGN_OR_RETURN(const std::vector<PathPoint> sleeve, findArms(b, L));
+  BODYFIT_RETURN_IF_ERROR(findLegs(b, L));
+
+  // --- Measurements, in MEASUREMENTS.md order ---------------------------------------------------
+  MeasurementSet& set = L.set();
+  set.vertexCount = b.count();
+  set.armVertices.clear();
+  for (uint32_t v = 0; v < b.count(); ++v)
+    if (b.arm[v]) set.armVertices.push_back(v);
+  Definitions d(b, L, set);
+  BODYFIT_RETURN_IF_ERROR(d.ensureTopology());
+  BODYFIT_RETURN_IF_ERROR(defineLengths(d, sleeve));
+  defineGirths(d);
   set.provenance = "landmarks found by `bodyfit find-landmarks` on the MakeHuman template; " +
                    basis.provenance();
   return set;
