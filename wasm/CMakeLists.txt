@@ -35,6 +35,11 @@ endif()
 
 add_executable(bodyfit_wasm bindings.cpp)
 target_link_libraries(bodyfit_wasm PRIVATE bodyfit_core)
+# The module reports the package's version: written once, in package.json.
+file(READ "${CMAKE_CURRENT_SOURCE_DIR}/package.json" wasm_package_json)
+string(JSON wasm_package_version GET "${wasm_package_json}" version)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS package.json)
+target_compile_definitions(bodyfit_wasm PRIVATE BODYFIT_WASM_VERSION="${wasm_package_version}")
 set_target_properties(bodyfit_wasm PROPERTIES
   OUTPUT_NAME bodyfit_core
   SUFFIX ".mjs"

@@ -25,7 +25,7 @@ namespace {
 
 using emscripten::val;
 
-constexpr const char* kVersion = "0.2.0";
+constexpr const char* kVersion = BODYFIT_WASM_VERSION;  // wasm/package.json's
 
 template <typename T>
 val copyOut(const std::vector<T>& v) {

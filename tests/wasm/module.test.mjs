@@ -12,6 +12,8 @@ test("createBodyfit loads the module and memoises it", async () => {
   const b = await createBodyfit();
   assert.equal(a, b);
   assert.match(a.version, /^\d+\.\d+\.\d+$/);
+  const pkg = JSON.parse(await readFile(new URL("../../wasm/package.json", import.meta.url)));
+  assert.equal(a.version, pkg.version, "the module's version is its package's");
 });
 
 test("the JS error codes are exactly the C++ ones", async () => {
