@@ -226,5 +226,19 @@ TEST(Cli, MeasureWithTheModelGivesBackTheEstimatedBody) {
   EXPECT_NE(run.output.find("/nonexistent.bfmodel"), std::string::npos) << run.output;
 }
 
+// A wild value in an error message reads as a number, not as hundreds of digits.
+TEST(Cli, AWildValueInAnErrorIsShort) {
+  const std::string in = tempPath("wild.json");
+  std::FILE* f = std::fopen(in.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs(R"({"stature": 1e308})", f);
+  std::fclose(f);
+  const CliRun run = runCli("estimate --model " + modelPath("female") + " --measurements " + in +
+                            " --out " + tempPath("wild.obj"));
+  EXPECT_EQ(run.exitCode, 1);
+  EXPECT_NE(run.output.find("stature = 1e+308"), std::string::npos) << run.output;
+  EXPECT_LT(run.output.size(), 300u) << run.output;
+}
+
 }  // namespace
 }  // namespace bodyfit
