@@ -6,10 +6,12 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <tuple>
 
 #include "bodyfit/halfedge.h"
 #include "cli/args.h"
 #include "core/cli_run.h"
+#include "io/file_io.h"
 #include "io/obj_io.h"
 
 namespace bodyfit {
@@ -214,9 +216,20 @@ TEST(Cli, MeasureWithTheModelGivesBackTheEstimatedBody) {
   ASSERT_EQ(run.exitCode, 0) << run.output;
   run = runCli("measure --model " + model + " " + obj, false);
   ASSERT_EQ(run.exitCode, 0) << run.output;
-  EXPECT_NEAR(jsonNumber(run.output, "body_mass"), 55.3, 0.3) << run.output;
-  EXPECT_NEAR(jsonNumber(run.output, "stature"), 1640, 2) << run.output;
-  EXPECT_NEAR(jsonNumber(run.output, "waist_circumference"), 700, 3) << run.output;
+  auto reportText = io::readTextFile(report);
+  ASSERT_TRUE(reportText.isOk()) << reportText.status().toString();
+  const std::string achieved = nlohmann::json::parse(reportText.value()).at("achieved").dump();
+  // What estimate measured on the body (the OBJ keeps 9 digits), within the ISO allowances of
+  // what was asked for (body_mass 1 kg, stature 4 mm, waist 9 mm).
+  for (const auto& [name, requested, allowance] :
+       {std::tuple<const char*, double, double>{"body_mass", 55.3, 1.0},
+        {"stature", 1640, 4},
+        {"waist_circumference", 700, 9}}) {
+    const double measured = jsonNumber(run.output, name);
+    EXPECT_NEAR(measured, jsonNumber(achieved, name), name == std::string("body_mass") ? 0.01 : 0.1)
+        << name << ": " << run.output;
+    EXPECT_NEAR(measured, requested, allowance) << name;
+  }
 
   run = runCli("measure --model " + model + " --definitions x.json " + obj);
   EXPECT_EQ(run.exitCode, 1);
