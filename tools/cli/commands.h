@@ -15,6 +15,10 @@ namespace bodyfit::cli {
 // <folder of the executable>/../data/body_basis.bin, i.e. build/data/body_basis.bin.
 std::string defaultBasisPath();
 Result<BodyBasis> loadBasis(const Args& args);
+// A model file; errors name the path.
+Result<ShapeModel> readModel(const std::string& path);
+// The model --model names; InvalidArgument when it is not given.
+Result<ShapeModel> loadModel(const Args& args);
 // Writes a mesh as .obj, or as .bfm (bodyfit's binary mesh) when the path ends in ".bfm".
 Status writeMesh(const std::string& path, const Mesh& mesh, const std::string& comment);
 // Prints "bodyfit <command>: <CodeName>: <message>" to stderr and returns exit code 1.
@@ -34,8 +38,6 @@ int runTrain(const Args& args);
 int runModelInfo(const Args& args);
 int runPopulation(const Args& args);
 
-// The mesh model named by --model (required), its path in any error.
-Result<ShapeModel> loadModel(const Args& args);
 // A JSON object {name: value} of measurements (mm; body_mass in kg).
 Result<MeasurementValues> readMeasurements(const std::string& path);
 

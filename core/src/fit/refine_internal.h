@@ -9,6 +9,7 @@
 
 #include "bodyfit/halfedge.h"
 #include "bodyfit/refine.h"
+#include "util/stopwatch.h"
 
 namespace bodyfit {
 
@@ -41,16 +42,7 @@ struct Refiner::Impl {
 
 namespace refine_detail {
 
-class Clock {
- public:
-  double ms() const {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
-        .count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-};
+using Clock = Stopwatch;
 
 // A checked target with its tolerance and the scale that makes residuals dimensionless (in
 // tolerances), so millimetres and kilograms weigh alike in the solvers.
