@@ -125,7 +125,7 @@ void BM_EstimateStage2Only24(benchmark::State& state) {
     last = std::move(r.value());
   }
   state.counters["iterations"] = last.iterations;
-  state.counters["converged"] = last.converged;
+  state.counters["converged"] = last.allWithinTolerance;
 }
 
 // Measuring the result: all 24 measurements on the output body (no gradients).
