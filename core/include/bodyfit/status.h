@@ -24,7 +24,7 @@ enum class ErrorCode {
   kTopology,               // a mesh is not closed / manifold / consistently oriented as required
   kIo,                     // a file could not be read or written (tools only; the core does no I/O)
   kCancelled,              // the caller asked to stop
-  kSizeChart,              // a size chart is malformed or inconsistent (the message names the field)
+  kSizeChart,  // a size chart is malformed or inconsistent (the message names the field)
 };
 // The last enumerator, for code that lists every code (keep it in step when adding one).
 inline constexpr ErrorCode kLastErrorCode = ErrorCode::kSizeChart;
