@@ -26,6 +26,13 @@ add_library(bodyfit_core STATIC
 )
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+# The packed model file's vertex codec (bodyfit/vertex_codec.h): Debian's libmeshoptimizer
+# natively; the wasm build links its own (wasm/vertex_codec_js.cpp, the npm package's decoder).
+if(NOT EMSCRIPTEN)
+  find_package(meshoptimizer 0.18 REQUIRED)
+  target_sources(bodyfit_core PRIVATE src/model/vertex_codec_meshopt.cpp)
+  target_link_libraries(bodyfit_core PUBLIC meshoptimizer::meshoptimizer)
+endif()
 target_compile_options(bodyfit_core PRIVATE -Wall -Wextra -Wpedantic)
 bodyfit_sanitize(bodyfit_core)
 

@@ -28,6 +28,7 @@ add_executable(bodyfit_tests
   core/population_test.cpp
   core/default_models_test.cpp
   core/model_test.cpp
+  core/packed_model_test.cpp
   core/model_fuzz_corpus_test.cpp
   core/refine_test.cpp
   core/estimate_test.cpp

@@ -5,6 +5,13 @@
 //
 // Prints exactly one line, `bodyfit app: http://127.0.0.1:PORT/`, once listening (port 0 picks a
 // free port). Tests import startServer() instead of spawning a process.
+//
+// Caching (docs/deploying.md says the same for any static host): a file whose name carries its
+// content hash (`name-HASH.ext`, as the build names everything but index.html, sw.js and the
+// favicon) never changes, so it is sent `Cache-Control: public, max-age=31536000, immutable`;
+// every other file `no-cache` with an ETag, so a return visit revalidates it with a 304. Where
+// the build left a precompressed copy (`file.br`, `file.gz`) and the request accepts it, the copy
+// is sent with its Content-Encoding.
 import http from "node:http";
 import fs from "node:fs";
 import path from "node:path";
@@ -54,7 +61,23 @@ function resolveUnder(root, urlPath) {
   return file;
 }
 
-function handle(root, req, res) {
+function handle(root, req, res, onResponse) {
+  if (onResponse) {
+    // Bytes of each response's body as sent (compressed when a copy was), for the benchmark.
+    let bytes = 0;
+    const write = res.write.bind(res);
+    const end = res.end.bind(res);
+    res.write = (chunk, ...rest) => ((bytes += chunk?.length ?? 0), write(chunk, ...rest));
+    res.end = (chunk, ...rest) => {
+      if (chunk && typeof chunk !== "function") bytes += chunk.length;
+      onResponse({
+        path: new URL(req.url, "http://localhost").pathname,
+        status: res.statusCode,
+        bytes,
+      });
+      return end(chunk, ...rest);
+    };
+  }
   if (req.method !== "GET" && req.method !== "HEAD") {
     sendText(res, 405, "Method Not Allowed", { Allow: "GET, HEAD" });
     return;
@@ -81,33 +104,74 @@ function handle(root, req, res) {
   });
 }
 
+// A content-hashed name (the build's `[name]-[hash]`: 8 or more base64url characters).
+const kHashedName = /-[A-Za-z0-9_-]{8,}\.[a-z0-9]+$/;
+
+export function cacheControl(file) {
+  return kHashedName.test(path.basename(file)) ? "public, max-age=31536000, immutable" : "no-cache";
+}
+
+// The precompressed copy to send for `file` given the request's Accept-Encoding, or null.
+function precompressed(file, acceptEncoding) {
+  const accepted = new Set(
+    String(acceptEncoding ?? "")
+      .split(",")
+      .map((e) => e.split(";")[0].trim().toLowerCase()),
+  );
+  for (const [encoding, ext] of [
+    ["br", ".br"],
+    ["gzip", ".gz"],
+  ]) {
+    if (!accepted.has(encoding)) continue;
+    try {
+      const stats = fs.statSync(file + ext);
+      if (stats.isFile()) return { encoding, file: file + ext, stats };
+    } catch {
+      // no such copy
+    }
+  }
+  return null;
+}
+
 function send(res, req, file, stats) {
   if (stats === null || !stats.isFile()) {
     sendText(res, 404, "Not Found");
     return;
   }
-  res.writeHead(200, {
+  const etag = `"${stats.size.toString(16)}-${Math.floor(stats.mtimeMs).toString(16)}"`;
+  const headers = {
     "Content-Type": mimeType(file),
-    "Content-Length": stats.size,
-    "Cache-Control": "no-cache",
+    "Cache-Control": cacheControl(file),
+    ETag: etag,
+    Vary: "Accept-Encoding",
     "X-Content-Type-Options": "nosniff",
-  });
+  };
+  if (req.headers["if-none-match"] === etag) {
+    res.writeHead(304, headers);
+    res.end();
+    return;
+  }
+  const copy = precompressed(file, req.headers["accept-encoding"]);
+  if (copy) headers["Content-Encoding"] = copy.encoding;
+  headers["Content-Length"] = (copy?.stats ?? stats).size;
+  res.writeHead(200, headers);
   if (req.method === "HEAD") {
     res.end();
     return;
   }
-  const stream = fs.createReadStream(file);
+  const stream = fs.createReadStream(copy?.file ?? file);
   stream.on("error", () => res.destroy());
   stream.pipe(res);
 }
 
 /**
  * Serves `dir` over HTTP. Resolves to `{ url, port, close() }` once listening; `close()` resolves
- * when the server has stopped (open keep-alive connections are closed too).
+ * when the server has stopped (open keep-alive connections are closed too). `onResponse`, if
+ * given, is called with {path, status, bytes} as each response ends (bytes: of its body).
  */
-export function startServer({ dir = "dist", port = 0, host = "127.0.0.1" } = {}) {
+export function startServer({ dir = "dist", port = 0, host = "127.0.0.1", onResponse } = {}) {
   const root = path.resolve(dir);
-  const server = http.createServer((req, res) => handle(root, req, res));
+  const server = http.createServer((req, res) => handle(root, req, res, onResponse));
   return new Promise((resolve, reject) => {
     server.once("error", reject);
     server.listen(port, host, () => {

@@ -25,7 +25,7 @@ if(BODYFIT_WASM_SIMD)
   list(APPEND wasm_flags -msimd128)
 endif()
 
-add_executable(bodyfit_wasm bindings.cpp sizing_bindings.cpp)
+add_executable(bodyfit_wasm bindings.cpp sizing_bindings.cpp vertex_codec_js.cpp)
 target_link_libraries(bodyfit_wasm PRIVATE bodyfit_core bodyfit_sizing)
 # The module reports the package's version: written once, in package.json.
 file(READ "${CMAKE_CURRENT_SOURCE_DIR}/package.json" wasm_package_json)

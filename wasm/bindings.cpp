@@ -119,7 +119,25 @@ class Model {
     val(emscripten::typed_memory_view(size, data.get())).call<void>("set", bytes);
     auto model = bodyfit::ShapeModel::fromBytes(data.get(), size);
     if (!model.isOk()) return statusObject(model.status());
-    auto estimator = bodyfit::Estimator::create(std::move(model).value());  // no 24 MB copy
+    return adopt(std::move(model).value());
+  }
+
+  // The model of a prefix of a packed file still arriving (ShapeModel::fromPrefix): ok with
+  // fileBytes, the whole file's size; ModelFormat "incomplete" until it holds a component.
+  val loadPrefix(const val& bytes) {
+    const std::size_t size = bytes["length"].as<std::size_t>();
+    const std::unique_ptr<uint8_t[]> data(new uint8_t[size]);
+    val(emscripten::typed_memory_view(size, data.get())).call<void>("set", bytes);
+    auto prefix = bodyfit::ShapeModel::fromPrefix(data.get(), size);
+    if (!prefix.isOk()) return statusObject(prefix.status());
+    const std::size_t fileBytes = prefix.value().fileBytes;
+    val out = adopt(std::move(prefix.value().model));
+    out.set("fileBytes", fileBytes);
+    return out;
+  }
+
+  val adopt(bodyfit::ShapeModel model) {
+    auto estimator = bodyfit::Estimator::create(std::move(model));  // no 24 MB copy
     if (!estimator.isOk()) return statusObject(estimator.status());
     estimator_.emplace(std::move(estimator).value());
     explainer_.emplace(bodyfit::Explainer::create(estimator_->measurer()));
@@ -260,6 +278,7 @@ EMSCRIPTEN_BINDINGS(bodyfit) {
   emscripten::class_<Model>("_Model")
       .constructor<>()
       .function("_load", &Model::load)
+      .function("_loadPrefix", &Model::loadPrefix)
       .function("_info", &Model::info)
       .function("_estimate", &Model::estimate)
       .function("_sizing", &Model::sizing);

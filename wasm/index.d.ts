@@ -313,6 +313,15 @@ export interface Bodyfit {
   /** loadModel for bytes already in hand, synchronously; throws as loadModel rejects. */
   loadModelBytes(bytes: Uint8Array | ArrayBuffer): BodyfitModel;
   /**
+   * The model a prefix of a packed model file holds (its first bytes, e.g. of a download still
+   * arriving): the mean and the leading components that have arrived, whose linear bodies are the
+   * whole model's without the rest. Null while the prefix holds no component yet; bad bytes throw
+   * as loadModelBytes does. `fileBytes`: the whole file's size.
+   */
+  loadModelPrefix(
+    bytes: Uint8Array | ArrayBuffer,
+  ): { model: BodyfitModel; fileBytes: number } | null;
+  /**
    * Loads a sizing model (`bodyfit-sizing/1`, a few KB: what a size recommendation needs, no
    * mesh). A string whose first non-blank character is `{` is the JSON text itself; any other
    * string or a URL is fetched (read from disk under node); bytes are the file's UTF-8; a plain
@@ -592,6 +601,25 @@ export interface WorkerSizing extends SizingInfo {
 }
 
 /** The main-thread handle of a worker running the bodyfit module. */
+/** How a progressive load is going (WorkerLoadOptions.onProgress). */
+export interface ModelProgress {
+  /** Bytes of the file that have arrived (null when unknown). */
+  loaded: number | null;
+  /** The file's size, once its header has arrived (else null). */
+  total: number | null;
+  /**
+   * Once, for a packed file: a model of its leading components, usable at once (its estimates'
+   * linear bodies are the whole model's without the rest). Do not dispose it; the promise's
+   * model replaces it in the worker.
+   */
+  preview?: WorkerModel;
+}
+
+export interface WorkerLoadOptions {
+  /** Given for a URL: the model loads progressively and this is called as it arrives. */
+  onProgress?: (progress: ModelProgress) => void;
+}
+
 export interface BodyfitWorker {
   /** The module's version string (as the worker reports it). */
   readonly version: string;
@@ -600,7 +628,7 @@ export interface BodyfitWorker {
    * a node path is fetched by the worker, or taken from its `preload`, and its bytes come back.
    * The client keeps the bytes so a restarted worker can reload the model.
    */
-  loadModel(source: ModelSource): Promise<WorkerModel>;
+  loadModel(source: ModelSource, options?: WorkerLoadOptions): Promise<WorkerModel>;
   /**
    * Loads a sizing model in the worker (sources as Bodyfit.loadSizing; a URL or path is read by
    * the worker). The client keeps its text so a restarted worker can load it again, and its
@@ -671,7 +699,7 @@ export type WorkerRequest =
   | { type: "init"; id: number; wasmUrl?: string; preload?: string[] }
   /** Loads a model under a client-chosen id from its bytes, or from an absolute URL / path. */
   | { type: "loadModel"; id: number; modelId: number; bytes: ArrayBuffer }
-  | { type: "loadModel"; id: number; modelId: number; url: string }
+  | { type: "loadModel"; id: number; modelId: number; url: string; progressive?: boolean }
   | {
       type: "estimate";
       id: number;
@@ -715,6 +743,10 @@ export type WorkerResponse =
   /** `bytes`: the file, when the request gave a URL. */
   | { type: "model"; id: number; modelId: number; info: ModelInfo; bytes?: ArrayBuffer }
   | { type: "result"; id: number; result: EstimateResult | SizeRecommendation }
+  /** A progressive load's progress (before its "model" response). */
+  | { type: "progress"; id: number; modelId: number; loaded: number; total: number | null }
+  /** A progressive load's preview: the model of the file's leading components, under modelId. */
+  | { type: "preview"; id: number; modelId: number; info: ModelInfo; fileBytes: number }
   /** `json`: the sizing model's bodyfit-sizing/1 text, which the client keeps for restarts. */
   | { type: "sizing"; id: number; sizingId: number; info: SizingInfo; json: string }
   | { type: "chart"; id: number; chartId: number; info: SizeChartInfo }

@@ -3,16 +3,20 @@
 // package's "latest wins": a sequence number so a stale answer is never shown after a newer one,
 // and round-trip times per stage as the page sees them.
 import { createBodyfitWorker, SupersededError } from "bodyfit";
+import modelFiles from "virtual:bodyfit-models";
 
-// Shipped beside index.html by vite.config.js; relative, so any sub-path works.
+// Shipped beside index.html by vite.config.js, named by their content hash; relative, so any
+// sub-path works.
 export function modelUrl(sex) {
-  return new URL(`models/${sex}.bfmodel`, document.baseURI);
+  return new URL(modelFiles[sex], document.baseURI);
 }
 
 export class Engine {
   constructor() {
     this.worker = null;
     this.models = new Map(); // sex → Promise<WorkerModel>
+    this.firstModels = new Map(); // sex → Promise<WorkerModel>: its preview, or the whole if first
+    this.onProgress = null; // (sex, {loaded, total, preview}) as the model file arrives
     this.sequence = 0;
     this.pending = 0;
     this.onRestart = null;
@@ -41,11 +45,34 @@ export class Engine {
   /** The model of a sex, loaded once (a failed load is forgotten, so Retry loads again). */
   model(sex) {
     if (!this.models.has(sex)) {
-      const loading = this.start(sex).then((worker) => worker.loadModel(modelUrl(sex)));
-      loading.catch(() => this.models.delete(sex));
+      let first;
+      const firstModel = new Promise((resolve, reject) => (first = { resolve, reject }));
+      const onProgress = (progress) => {
+        if (progress.preview) first.resolve(progress.preview);
+        this.onProgress?.(sex, progress);
+      };
+      const loading = this.start(sex).then((worker) =>
+        worker.loadModel(modelUrl(sex), { onProgress }),
+      );
+      loading.then(first.resolve, first.reject);
+      loading.catch(() => {
+        this.models.delete(sex);
+        this.firstModels.delete(sex);
+      });
+      firstModel.catch(() => {});
       this.models.set(sex, loading);
+      this.firstModels.set(sex, firstModel);
     }
     return this.models.get(sex);
+  }
+
+  /**
+   * The first usable model of a sex: the preview of its leading components, which arrives before
+   * the whole file (the page shows a linear body from it), or the whole model if that is first.
+   */
+  firstModel(sex) {
+    this.model(sex);
+    return this.firstModels.get(sex);
   }
 
   /**
@@ -73,6 +100,7 @@ export class Engine {
     this.worker = null;
     this.started = null;
     this.models.clear();
+    this.firstModels.clear();
   }
 
   /**

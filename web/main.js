@@ -17,6 +17,8 @@ import { copyText } from "./clipboard.js";
 import { measurementsJson, parseMeasurementsJson, download } from "./measurements_file.js";
 import { createUserState, createPageStatus, recordTiming, mark } from "./page_state.js";
 import { installTestHook } from "./test_hook.js";
+import { registerOffline } from "./offline.js";
+import { progressText } from "./load_progress.js";
 
 const $ = (id) => document.getElementById(id);
 const ui = {
@@ -45,6 +47,9 @@ const state = createUserState();
 const page = createPageStatus();
 
 const engine = new Engine();
+engine.onProgress = (sex, progress) => {
+  if (sex === state.sex) $("load-progress").textContent = progressText(progress);
+};
 let viewer = null;
 let model = null; // the WorkerModel of state.sex
 let lastResult = null;
@@ -389,7 +394,9 @@ async function load() {
   viewer ??= await createViewer();
   mark(page, "viewer");
   viewer.warmUp(); // the worker loads the model meanwhile, without this thread
-  useModel(await loadingModel);
+  // The file's leading components arrive first: their linear body goes on screen while the rest
+  // of the file downloads, and the whole model refines it in place.
+  useModel(await engine.firstModel(state.sex));
   mark(page, "model");
   if (!(link?.measurements && applyMeasurements(link.measurements, "link"))) {
     applyPreset(kDefaultPreset);
@@ -407,8 +414,15 @@ async function load() {
   await nextFrame();
   mark(page, "painted");
   page.firstBodyMs ??= performance.now();
+  const whole = await loadingModel;
+  if (whole !== model) {
+    useModel(whole);
+    mark(page, "wholeModel");
+    await run("linear");
+  }
   setState("ready");
   await run("full");
+  registerOffline();
 }
 
 function nextFrame() {

@@ -88,12 +88,13 @@ TrainedModel prismModel(BasisStorage storage = BasisStorage::kInt16) {
   return std::move(trained).value();
 }
 
-// A model file split into its header and data section, and joined again with a fresh checksum:
-// lets a test change one field and still get past the checksum.
+// A model file split into its header and data section, and joined again with fresh checksums
+// (the header's, each array's and each basis chunk's, and the file's): lets a test change one
+// field and still get past the checksums.
 struct ModelFile {
   uint32_t version = 0;
   ordered_json header;
-  std::vector<uint8_t> data;  // the array section (between the padded header and the checksum)
+  std::vector<uint8_t> data;  // the array section (after the header checksum, before the file's)
 
   static ModelFile split(const std::vector<uint8_t>& bytes) {
     ModelFile f;
@@ -101,24 +102,39 @@ struct ModelFile {
     std::memcpy(&f.version, bytes.data() + 8, 4);
     std::memcpy(&h, bytes.data() + 12, 4);
     f.header = ordered_json::parse(bytes.begin() + 16, bytes.begin() + 16 + h);
-    const std::size_t start = (16 + h + 3) / 4 * 4;
+    const std::size_t start = (16 + h + 3) / 4 * 4 + 4;
     f.data.assign(bytes.begin() + static_cast<long>(start), bytes.end() - 4);
     return f;
   }
   std::vector<uint8_t> join() const {
-    const std::string text = header.dump();
+    ordered_json fresh = header;
+    for (auto& a : fresh["arrays"]) {
+      const std::size_t offset = a["offset"].get<std::size_t>(), n = a["bytes"].get<std::size_t>();
+      if (offset + n > data.size()) continue;  // a test of the table itself
+      a["fnv1a32"] = fnv1a32(data.data() + offset, n);
+      if (!a.contains("chunks")) continue;
+      std::size_t at = offset;
+      for (auto& c : a["chunks"]) {
+        const std::size_t cn = c["bytes"].get<std::size_t>();
+        if (at + cn > data.size()) break;
+        c["fnv1a32"] = fnv1a32(data.data() + at, cn);
+        at += cn;
+      }
+    }
+    const std::string text = fresh.dump();
     std::vector<uint8_t> out = {'B', 'F', 'M', 'O', 'D', 'E', 'L', 0};
     const uint32_t h = static_cast<uint32_t>(text.size());
-    out.insert(out.end(), reinterpret_cast<const uint8_t*>(&version),
-               reinterpret_cast<const uint8_t*>(&version) + 4);
-    out.insert(out.end(), reinterpret_cast<const uint8_t*>(&h),
-               reinterpret_cast<const uint8_t*>(&h) + 4);
+    auto put32 = [&](uint32_t x) {
+      out.insert(out.end(), reinterpret_cast<const uint8_t*>(&x),
+                 reinterpret_cast<const uint8_t*>(&x) + 4);
+    };
+    put32(version);
+    put32(h);
     out.insert(out.end(), text.begin(), text.end());
     while (out.size() % 4) out.push_back(0);
+    put32(fnv1a32(out.data(), out.size()));
     out.insert(out.end(), data.begin(), data.end());
-    const uint32_t sum = fnv1a32(out.data(), out.size());
-    out.insert(out.end(), reinterpret_cast<const uint8_t*>(&sum),
-               reinterpret_cast<const uint8_t*>(&sum) + 4);
+    put32(fnv1a32(out.data(), out.size()));
     return out;
   }
   // Byte offset of an array in `data`.
@@ -141,7 +157,8 @@ void expectError(const std::vector<uint8_t>& bytes, ErrorCode code, const std::s
 }
 
 TEST(ModelFile, RoundTripIsByteIdenticalAndTrainingIsDeterministic) {
-  for (BasisStorage storage : {BasisStorage::kInt16, BasisStorage::kFloat32}) {
+  for (BasisStorage storage :
+       {BasisStorage::kInt16, BasisStorage::kFloat32, BasisStorage::kPacked}) {
     const TrainedModel trained = prismModel(storage);
     const std::vector<uint8_t> bytes = trained.model.toBytes();
     auto loaded = ShapeModel::fromBytes(bytes.data(), bytes.size());
@@ -165,8 +182,10 @@ TEST(ModelFile, RoundTripIsByteIdenticalAndTrainingIsDeterministic) {
     EXPECT_EQ(provenance["licence"], "CC0-1.0");
     EXPECT_EQ(provenance["training"]["seed"], 7);
     std::printf("prism model (%s basis): %zu bytes, K = %zu\n",
-                storage == BasisStorage::kInt16 ? "int16" : "float32", bytes.size(),
-                m.components());
+                storage == BasisStorage::kInt16    ? "int16"
+                : storage == BasisStorage::kPacked ? "packed"
+                                                   : "float32",
+                bytes.size(), m.components());
   }
 }
 
@@ -193,13 +212,13 @@ TEST(ModelFile, MagicVersionAndChecksum) {
   expectError(basis, ErrorCode::kModelFormat, "magic");
   ModelFile f = ModelFile::split(bytes);
   f.version = kShapeModelVersion + 1;
-  expectError(f.join(), ErrorCode::kModelVersion, "version 2");
+  expectError(f.join(), ErrorCode::kModelVersion, "version 3");
   f.version = 0;
   expectError(f.join(), ErrorCode::kModelVersion, "version 0");
 
   // A flipped bit anywhere in the arrays, or in the header's text, is a checksum mismatch.
   const ModelFile good = ModelFile::split(bytes);
-  const std::size_t dataStart = bytes.size() - 4 - good.data.size();
+  const std::size_t dataStart = bytes.size() - 4 - good.data.size() - 4;  // header checksum
   int flips = 0;
   for (std::size_t i = dataStart; i < bytes.size() - 4; i += 7, ++flips) {
     bad = bytes;
@@ -329,6 +348,59 @@ TEST(ModelFile, HeaderFieldsThatDisagreeWithTheArraysAreNamed) {
                 f.header["provenance"]["deep"] = deep;
               }),
               ErrorCode::kModelFormat, "nests too deep");
+}
+
+// The packed storage's encoded arrays and chunks: each way they can be wrong is a ModelFormat
+// error naming the array (or chunk) and what is allowed.
+TEST(ModelFile, PackedArraysAndChunksAreChecked) {
+  const std::vector<uint8_t> bytes = prismModel(BasisStorage::kPacked).model.toBytes();
+  const ModelFile good = ModelFile::split(bytes);
+  ASSERT_TRUE(load(good.join()).isOk()) << load(good.join()).toString();
+  auto with = [&](auto change) {
+    ModelFile f = good;
+    change(f);
+    return f.join();
+  };
+  auto basis = [](ModelFile& f) -> ordered_json& { return f.header["arrays"].back(); };
+  expectError(with([](ModelFile& f) { f.header["arrays"][0]["encoding"]["codec"] = "zstd"; }),
+              ErrorCode::kModelFormat, "array 'faces' has codec 'zstd'");
+  expectError(with([](ModelFile& f) { f.header["arrays"][0]["encoding"]["stride"] = 6; }),
+              ErrorCode::kModelFormat, "stride 6 must be a multiple of 4");
+  expectError(with([](ModelFile& f) { f.header["arrays"][1]["encoding"]["stride"] = 512; }),
+              ErrorCode::kModelFormat, "field 'stride' must be an integer in [0, 256]");
+  expectError(with([&](ModelFile& f) { basis(f)["chunks"][0]["components"] = 0; }),
+              ErrorCode::kModelFormat, "'components' 0, allowed [1, 42]");
+  expectError(with([&](ModelFile& f) { basis(f)["chunks"].erase(0); }), ErrorCode::kModelFormat,
+              "the chunks of array 'basis' hold");
+  expectError(with([&](ModelFile& f) { basis(f).erase("chunks"); }), ErrorCode::kModelFormat,
+              "array 'basis': ");
+  expectError(with([](ModelFile& f) { f.header["packing"]["mean_step_mm"] = 0.5; }),
+              ErrorCode::kModelFormat, "packing field 'mean_step_mm' is 0.5");
+  expectError(with([](ModelFile& f) { f.header["packing"]["vertex_order"] = "index"; }),
+              ErrorCode::kModelFormat, "packing field 'vertex_order' is 'index'");
+  expectError(with([](ModelFile& f) { f.header.erase("packing"); }), ErrorCode::kModelFormat,
+              "lacks the field 'packing'");
+  // A claim to decode to far more than its encoding can hold is refused before allocating.
+  expectError(with([](ModelFile& f) {
+                f.header["template"]["triangles"] = 20000;
+                f.header["arrays"][0]["shape"] = {20000, 3};
+              }),
+              ErrorCode::kModelFormat, "cannot decode from");
+  // Encoded bytes that are not the codec's (with their checksums made to match).
+  for (const char* name : {"faces", "mean"}) {
+    ModelFile f = good;
+    const std::size_t at = f.offsetOf(name);
+    f.data[at] ^= 0xff;  // the codec's header byte
+    expectError(f.join(), ErrorCode::kModelFormat,
+                "array '" + std::string(name) + "': its encoded bytes do not decode");
+  }
+  ModelFile f = good;
+  f.data[f.offsetOf("basis")] ^= 0xff;
+  expectError(f.join(), ErrorCode::kModelFormat, "chunk 0 of array 'basis': its encoded bytes");
+  // Without the checksums fixed, a flipped byte in a chunk is that chunk's checksum error.
+  std::vector<uint8_t> bad = bytes;
+  bad[bytes.size() - 4 - good.data.size() + good.offsetOf("basis") + 3] ^= 0x01;
+  expectError(bad, ErrorCode::kModelFormat, "checksum");
 }
 
 TEST(ModelFile, FromPartsRejectsInconsistentParts) {

@@ -1,6 +1,6 @@
-// libFuzzer target for the shape-model loader, ShapeModel::fromBytes: model files come from
-// anywhere (a download, a user's file), so no input may crash it, read out of bounds, hang or
-// allocate without bound. Built and run outside the CMake build by run_fuzz.sh, with
+// libFuzzer target for the shape-model loader, ShapeModel::fromBytes (and fromPrefix): model files
+// come from anywhere (a download, a user's file), so no input may crash it, read out of bounds,
+// hang or allocate without bound. Built and run outside the CMake build by run_fuzz.sh, with
 // FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION (the loader then skips the checksum, so mutations reach
 // the parser instead of all stopping at the checksum). The corpus it keeps is a regression test
 // in the normal build (tests/core/model_fuzz_corpus_test.cpp).
@@ -20,6 +20,11 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace bodyfit;
+  // The progressive loader reads the same bytes as a prefix: typed errors only, never a crash.
+  auto prefix = ShapeModel::fromPrefix(data, size);
+  if (!prefix.isOk() && (prefix.status().code() != ErrorCode::kModelFormat &&
+                         prefix.status().code() != ErrorCode::kModelVersion))
+    __builtin_trap();
   auto model = ShapeModel::fromBytes(data, size);
   if (!model.isOk()) {
     const ErrorCode code = model.status().code();
@@ -99,7 +104,8 @@ int main(int argc, char** argv) {
       body.setVertex(v, body.vertex(v) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
     bodies.push_back(std::move(body));
   }
-  for (BasisStorage storage : {BasisStorage::kInt16, BasisStorage::kFloat32}) {
+  for (BasisStorage storage :
+       {BasisStorage::kInt16, BasisStorage::kFloat32, BasisStorage::kPacked}) {
     TrainOptions options;
     options.maxComponents = 3;
     options.testFraction = 0.2;
@@ -112,7 +118,10 @@ int main(int argc, char** argv) {
     }
     const std::vector<uint8_t> bytes = trained.value().model.toBytes();
     const std::string path = std::string(argv[1]) + "/prism_" +
-                             (storage == BasisStorage::kInt16 ? "int16" : "float32") + ".bfmodel";
+                             (storage == BasisStorage::kInt16    ? "int16"
+                              : storage == BasisStorage::kPacked ? "packed"
+                                                                 : "float32") +
+                             ".bfmodel";
     FILE* f = std::fopen(path.c_str(), "wb");
     if (!f || std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size() || std::fclose(f)) {
       std::fprintf(stderr, "cannot write %s\n", path.c_str());

@@ -30,7 +30,7 @@ mkdir -p "$work/obj" "$work/corpus" "$work/artifacts"
 includes=(-I"$repo/core/include" -I"$repo/core/src" -I"$repo/tests" -isystem /usr/include/eigen3)
 # The loader and what it calls: everything fromBytes / toBytes / reconstruct reach.
 loader=(status.cpp geometry/mesh.cpp geometry/mesh_codec.cpp measure/measurement_set.cpp
-        model/shape_model.cpp model/model_file.cpp)
+        model/shape_model.cpp model/model_file.cpp model/vertex_codec_meshopt.cpp)
 fuzzflags=(-std=c++17 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
            -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 
@@ -52,7 +52,7 @@ if (( seeds )); then
     objs+=("$out")
   done
   clang++ -std=c++17 -O2 "${includes[@]}" -DBODYFIT_FUZZ_SEED_MAIN "$here/model_fuzz.cpp" \
-    "${objs[@]}" -o "$work/make_seeds"
+    "${objs[@]}" -lmeshoptimizer -o "$work/make_seeds"
   mkdir -p "$here/seeds"
   "$work/make_seeds" "$here/seeds"
 fi
@@ -65,7 +65,7 @@ for src in "${loader[@]}"; do
   objs+=("$out")
 done
 clang++ "${fuzzflags[@]/fuzzer-no-link/fuzzer}" "${includes[@]}" "$here/model_fuzz.cpp" "${objs[@]}" \
-  -o "$work/model_fuzz"
+  -lmeshoptimizer -o "$work/model_fuzz"
 # The same target with coverage of bodyfit's own functions only, for minimising the corpus we keep:
 # with nlohmann::json's parser internals counted as well, covering them all takes several hundred
 # inputs, and the regression corpus is there to keep every branch of *our* loader exercised.
@@ -80,7 +80,7 @@ for src in "${loader[@]}"; do
   ownobjs+=("$out")
 done
 clang++ "${ownflags[@]/fuzzer-no-link/fuzzer}" "${includes[@]}" "$here/model_fuzz.cpp" \
-  "${ownobjs[@]}" -o "$work/model_fuzz_own"
+  "${ownobjs[@]}" -lmeshoptimizer -o "$work/model_fuzz_own"
 
 # Tokens of the header, so mutations produce the field names and dtypes the parser looks for.
 cat > "$work/model.dict" <<'EOF'
@@ -96,6 +96,18 @@ cat > "$work/model.dict" <<'EOF'
 "\"training_bodies\""
 "\"density_kg_m3\""
 "\"explained_variance\""
+"\"packing\""
+"\"mean_step_mm\""
+"\"basis_step_mm_per_sd\""
+"\"vertex_order\""
+"\"depth-first\""
+"\"encoding\""
+"\"codec\""
+"\"meshopt-vertex-0\""
+"\"stride\""
+"\"chunks\""
+"\"fnv1a32\""
+"\"i32\""
 "\"measurement_names\""
 "\"definitions\""
 "\"regression\""

@@ -171,7 +171,7 @@ test("the same build works from a sub-path and asks nothing of other origins", a
       "the .wasm was fetched",
     );
     assert.ok(
-      log.requests.some((r) => r.endsWith("models/female.bfmodel")),
+      log.requests.some((r) => /\/models\/female-[\w-]{8,}\.bfmodel$/.test(r)),
       "the model was fetched from the app's own folder",
     );
   } finally {
@@ -262,8 +262,8 @@ test("a failed switch to the other model keeps the body and offers Retry", async
   let failMale = true;
   const { page, log } = await openPage(browser.context, browser.server.url, {
     beforeGoto: (p) =>
-      p.route("**/male.bfmodel", (route) =>
-        failMale && !route.request().url().endsWith("female.bfmodel")
+      p.route("**/male-*.bfmodel", (route) =>
+        failMale && !/\/female-[^/]*\.bfmodel$/.test(route.request().url())
           ? route.fulfill({ status: 404, body: "Not Found" })
           : route.continue(),
       ),

@@ -164,6 +164,35 @@ int runTrain(const Args& args) {
   return 0;
 }
 
+// Rewrites a model file with another basis storage (default packed): the conversion of existing
+// models to the packed format, deterministic (the same input and step give the same bytes).
+int runPackModel(const Args& args) {
+  if (!args.has("in") || !args.has("out"))
+    return fail(args.command, invalid("usage: bodyfit pack-model --in MODEL --out MODEL "
+                                      "[--basis-storage packed|int16|float32] [--step-mm S]"));
+  const std::string storageName = args.get("basis-storage", "packed");
+  BasisStorage storage = BasisStorage::kPacked;
+  if (storageName == "int16")
+    storage = BasisStorage::kInt16;
+  else if (storageName == "float32")
+    storage = BasisStorage::kFloat32;
+  else if (storageName != "packed")
+    return fail(args.command, invalid("--basis-storage must be packed, int16 or float32"));
+  auto step = numberOption(args, "step-mm", kDefaultPackedStepMm);
+  if (!step.isOk()) return fail(args.command, step.status());
+  if (!(step.value() > 0 && step.value() <= 1))
+    return fail(args.command, invalid("--step-mm must lie in (0, 1] mm per SD"));
+  auto model = readModel(args.get("in"));
+  if (!model.isOk()) return fail(args.command, model.status());
+  auto packed = model.value().withBasisStorage(storage, step.value());
+  if (!packed.isOk()) return fail(args.command, packed.status());
+  const std::vector<uint8_t> bytes = packed.value().toBytes();
+  if (Status s = io::writeFile(args.get("out"), bytes); !s.isOk()) return fail(args.command, s);
+  std::fprintf(stderr, "pack-model: %s (%zu bytes, %s basis)\n", args.get("out").c_str(),
+               bytes.size(), storageName.c_str());
+  return 0;
+}
+
 int runModelInfo(const Args& args) {
   if (!args.has("model"))
     return fail(args.command, invalid("usage: bodyfit model-info --model FILE"));
@@ -188,7 +217,9 @@ int runModelInfo(const Args& args) {
       std::vector<double>(model.explainedVariance().data(),
                           model.explainedVariance().data() + model.explainedVariance().size());
   info["cumulative_explained_variance"] = model.explainedVariance().sum();
-  info["basis_storage"] = model.basisStorage() == BasisStorage::kInt16 ? "int16" : "float32";
+  info["basis_storage"] = model.basisStorage() == BasisStorage::kPacked  ? "packed"
+                          : model.basisStorage() == BasisStorage::kInt16 ? "int16"
+                                                                         : "float32";
   info["density_kg_m3"] = model.densityKgPerM3();
   info["ridge_lambda"] = model.ridgeLambda();
   ordered_json units = ordered_json::object();

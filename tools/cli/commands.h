@@ -36,6 +36,7 @@ int runEval(const Args& args);
 int runBuildModels(const Args& args);
 int runTrain(const Args& args);
 int runModelInfo(const Args& args);
+int runPackModel(const Args& args);
 int runPopulation(const Args& args);
 
 // A JSON object {name: value} of measurements (mm; body_mass in kg).

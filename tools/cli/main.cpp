@@ -58,6 +58,10 @@ commands:
         [--provenance FILE.json] [--report FILE] [--basis BASIS]
         build a shape model from every *.obj in DIR (registered bodies with the template's
         topology, sorted by name); prints the training report as JSON
+  pack-model --in MODEL --out MODEL [--basis-storage packed|int16|float32] [--step-mm S]
+        rewrite a model file with another basis storage (default packed: per-component
+        quantisation, meshoptimizer's vertex codec, leading components first; S the basis step
+        in mm per SD, default 0.00390625); reads format versions 1 and 2
   model-info --model MODEL
         print what a model file holds as JSON: vertices, faces, components, training_bodies,
         explained_variance, measurements, population {names, mean, covariance}, provenance
@@ -116,6 +120,7 @@ int main(int argc, char** argv) {
   if (a.command == "build-models") return runBuildModels(a);
   if (a.command == "train") return runTrain(a);
   if (a.command == "model-info") return runModelInfo(a);
+  if (a.command == "pack-model") return runPackModel(a);
   if (a.command == "population") return runPopulation(a);
   if (a.command == "size") return runSize(a);
   if (a.command == "sizing") return runSizing(a);

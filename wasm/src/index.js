@@ -4,6 +4,7 @@
 // friendly layer over the raw embind names (manifold's bindings.js idiom): argument checks,
 // BodyfitError, plain result objects; the types and their documentation are in ../index.d.ts.
 import createBodyfitModule from "../dist/bodyfit_core.mjs";
+import { MeshoptDecoder } from "meshoptimizer/decoder";
 import { asBytes, checkMeasurements, checkOptions, isNode, readSource } from "./args.js";
 import {
   BodyfitError,
@@ -126,6 +127,28 @@ class Bodyfit {
     }
   }
 
+  /**
+   * The model a prefix of a packed model file holds (its first bytes, e.g. of a download still
+   * arriving): {model, fileBytes} with the leading components that have arrived, or null while the
+   * prefix holds none yet. Bad bytes throw as loadModelBytes does.
+   */
+  loadModelPrefix(bytes) {
+    const data = asBytes(bytes, "model bytes");
+    const handle = new this.#raw._Model();
+    try {
+      const raw = handle._loadPrefix(data);
+      if (raw.code === "ModelFormat" && raw.message.includes(": incomplete")) {
+        handle.delete();
+        return null;
+      }
+      unwrap(raw);
+      return { model: new Model(handle), fileBytes: raw.fileBytes };
+    } catch (e) {
+      handle.delete();
+      throw e;
+    }
+  }
+
   /** A sizing model (`bodyfit-sizing/1`) from a URL, a path, its text, bytes or object. */
   loadSizing(source) {
     return loadSizing(this.#raw, source);
@@ -166,7 +189,11 @@ async function instantiate(options) {
   if (options.wasmBinary) moduleArgs.wasmBinary = asBytes(options.wasmBinary, "wasmBinary");
   else if (options.wasmUrl) moduleArgs.locateFile = () => String(options.wasmUrl);
   else if (isNode) moduleArgs.wasmBinary = await nodeWasmBinary();
-  return new Bodyfit(await createBodyfitModule(moduleArgs));
+  // The model file's vertex codec is meshoptimizer's npm decoder, which the module calls back
+  // (wasm/vertex_codec_js.cpp): both start together.
+  const [raw] = await Promise.all([createBodyfitModule(moduleArgs), MeshoptDecoder.ready]);
+  raw.meshoptDecodeVertexBuffer = MeshoptDecoder.decodeVertexBuffer;
+  return new Bodyfit(raw);
 }
 
 /**

@@ -65,8 +65,9 @@ class WorkerClient {
   #worker = null;
   #nextId = 1;
   #nextModelId = 1;
-  #requests = new Map(); // id -> {resolve, reject}
+  #requests = new Map(); // id -> {resolve, reject, onUpdate?}
   #models = new Map(); // modelId -> {bytes, model}
+  #previews = new Set(); // modelIds whose preview (a prefix's model) is loaded, not yet the whole
   #nextSizingId = 1;
   #sizings = new Map(); // sizingId -> {json, sizing}
   #nextChartId = 1;
@@ -121,11 +122,11 @@ class WorkerClient {
     this.#pump();
   }
 
-  #send(message, transfer = []) {
+  #send(message, transfer = [], onUpdate = undefined) {
     const id = this.#nextId++;
     return new Promise((resolve, reject) => {
       if (this.#worker === null) return reject(new WorkerCrashedError("the worker is not running"));
-      this.#requests.set(id, { resolve, reject });
+      this.#requests.set(id, { resolve, reject, onUpdate });
       this.#worker.postMessage({ ...message, id }, transfer);
     });
   }
@@ -140,6 +141,9 @@ class WorkerClient {
     if (response.type === "crashed") return this.#crash(worker, response.message);
     const request = this.#requests.get(response.id);
     if (!request) return;
+    // A progressive load's "progress" and "preview" messages come before its one response.
+    if (response.type === "progress" || response.type === "preview")
+      return request.onUpdate?.(response);
     this.#requests.delete(response.id);
     if (response.type === "error") request.reject(errorFromData(response.error));
     else request.resolve(response);
@@ -207,7 +211,12 @@ class WorkerClient {
       throw new WorkerCrashedError("the worker crashed and could not be restarted");
   }
 
-  async loadModel(source) {
+  async loadModel(source, options = {}) {
+    if (options === null || typeof options !== "object")
+      throw new TypeError("loadModel(source, options): options must be an object");
+    const { onProgress } = options;
+    if (onProgress !== undefined && typeof onProgress !== "function")
+      throw new TypeError("loadModel(source, options): onProgress must be a function");
     this.#usable();
     const isBytes = source instanceof Uint8Array || source instanceof ArrayBuffer;
     // Bytes are copied (the caller keeps its own); URLs are fetched in the worker.
@@ -218,9 +227,29 @@ class WorkerClient {
       this.#usable();
     } while (this.#state !== "ready");
     const modelId = this.#nextModelId++;
-    const response = bytes
-      ? await this.#sendModel(modelId, bytes)
-      : await this.#send({ type: "loadModel", modelId, url });
+    // With onProgress a URL loads progressively: progress as it arrives and, for a packed file,
+    // a preview model (its leading components) before the whole (index.d.ts: ModelProgress).
+    const onUpdate = (update) => {
+      let preview;
+      if (update.type === "preview") {
+        this.#previews.add(modelId);
+        preview = this.#makeModel(modelId, update.info);
+      }
+      const total = update.total ?? update.fileBytes ?? null;
+      onProgress({ loaded: update.loaded ?? null, total, preview });
+    };
+    let response;
+    try {
+      response = bytes
+        ? await this.#sendModel(modelId, bytes)
+        : await this.#send(
+            { type: "loadModel", modelId, url, progressive: Boolean(onProgress) },
+            [],
+            onProgress ? onUpdate : undefined,
+          );
+    } finally {
+      this.#previews.delete(modelId);
+    }
     const model = this.#makeModel(modelId, response.info);
     this.#models.set(modelId, { bytes: bytes ?? new Uint8Array(response.bytes), model });
     return model;
@@ -231,7 +260,7 @@ class WorkerClient {
       checkMeasurements(measurements); // throws into the promise: TypeError before posting
       const checked = checkOptions(options);
       this.#usable();
-      if (!this.#models.has(modelId))
+      if (!this.#models.has(modelId) && !this.#previews.has(modelId))
         throw new BodyfitError("InvalidArgument", "this model has been disposed");
       const message = {
         type: "estimate",
@@ -493,7 +522,7 @@ function publicApi(client) {
     set onrestart(callback) {
       client.onrestart = callback;
     },
-    loadModel: (source) => client.loadModel(source),
+    loadModel: (source, options) => client.loadModel(source, options),
     loadSizing: (source) => client.loadSizing(source),
     dispose: () => client.dispose(),
     /** Not public (not in index.d.ts): the crash-restart tests' way to crash the module. */

@@ -2,8 +2,8 @@
 // from how messages arrive, so a DOM worker, a node:worker_threads worker and tests share it.
 // Requests are handled one at a time in arrival order; each gets exactly one response.
 import { createBodyfit } from "./index.js";
-import { readSource } from "./args.js";
 import { errorToData } from "./errors.js";
+import { previewPoint, startDownload } from "./download.js";
 
 /** Typed arrays of an estimate result or model info, to transfer instead of copying. */
 function transfers(value, out = []) {
@@ -54,8 +54,8 @@ export function createWorkerHandler(post) {
   const models = new Map();
   const sizings = new Map(); // sizingId → Sizing
   const charts = new Map(); // chartId → SizeChart
-  // init's preload URLs → Promise<{model, bytes}>: loaded as soon as the module is, then handed
-  // to the first loadModel of that URL.
+  // init's preload URLs → their downloads (download.js), started at once and handed to the first
+  // loadModel of that URL.
   const preloaded = new Map();
   let queue = Promise.resolve();
 
@@ -71,12 +71,95 @@ export function createWorkerHandler(post) {
     return { model: bodyfit.loadModelBytes(bytes), bytes };
   }
 
-  /** {model, bytes} of a URL: the preloaded one if there is one, else fetched now. */
-  async function modelFromUrl(url) {
-    const preload = preloaded.get(url);
+  /** The download of a URL: the preloaded one if there is one, else started now. */
+  function downloadOf(url) {
+    const download = preloaded.get(url) ?? startDownload(url);
     preloaded.delete(url);
-    if (preload) return preload;
-    return loadBytes(await readSource(url));
+    return download;
+  }
+
+  /** Runs `task` in the request queue (after what is queued), as handle() runs a request. */
+  function enqueue(task) {
+    const run = queue.then(async () => {
+      if (crashed !== null) throw new Error(crashed);
+      try {
+        return await task();
+      } catch (e) {
+        noteCrash(e); // outside handle(): a trap must still end the module
+        throw e;
+      }
+    });
+    queue = run.then(
+      () => {},
+      () => {},
+    );
+    return run;
+  }
+
+  function replaceModel(modelId, model) {
+    models.get(modelId)?.dispose();
+    models.set(modelId, model);
+  }
+
+  function modelResponse(id, modelId, model, bytes) {
+    const info = modelInfo(model);
+    const response = { type: "model", id, modelId, info };
+    const transfer = transfers(info);
+    if (bytes) {
+      response.bytes =
+        bytes.byteLength === bytes.buffer.byteLength ? bytes.buffer : bytes.slice().buffer;
+      transfer.push(response.bytes);
+    }
+    return post(response, transfer);
+  }
+
+  /**
+   * A progressive load (request.progressive): the request queue goes on while the file arrives.
+   * As bytes come in, "progress" messages {loaded, total}; once the leading components carrying
+   * most of the variance are in, the model of that prefix under request.modelId and a "preview"
+   * message with its info; at the end the whole model replaces it and the "model" response
+   * answers the request (or an "error" one).
+   */
+  function loadProgressively(request) {
+    const { id, modelId } = request;
+    const download = downloadOf(request.url);
+    let point = null;
+    let previewed = false;
+    let lastPosted = -Infinity;
+    const stop = download.listen(() => {
+      const bytes = download.bytes;
+      point ??= previewPoint(bytes);
+      const total = point?.fileBytes ?? null;
+      if (bytes.length - lastPosted >= 32768 || download.complete) {
+        lastPosted = bytes.length;
+        post({ type: "progress", id, modelId, loaded: bytes.length, total });
+      }
+      if (previewed || download.complete || !point?.previewBytes) return;
+      if (bytes.length < point.previewBytes) return;
+      previewed = true;
+      const prefix = bytes.slice(0, point.previewBytes);
+      enqueue(() => {
+        if (models.has(modelId)) return; // the whole model was quicker
+        const loaded = bodyfit.loadModelPrefix(prefix);
+        if (!loaded) return;
+        replaceModel(modelId, loaded.model);
+        const info = modelInfo(loaded.model);
+        post({ type: "preview", id, modelId, info, fileBytes: loaded.fileBytes }, transfers(info));
+      }).catch(() => {}); // the whole file reports what is wrong
+    });
+    download.done.then(
+      (bytes) =>
+        enqueue(() => {
+          const model = bodyfit.loadModelBytes(bytes);
+          replaceModel(modelId, model);
+          return modelResponse(id, modelId, model, bytes);
+        }).catch((e) => {
+          if (crashed !== null) return post({ type: "crashed", id, message: crashed });
+          return post({ type: "error", id, error: errorToData(e) });
+        }),
+      (e) => post({ type: "error", id, error: errorToData(e) }),
+    );
+    download.done.finally(stop).catch(() => {});
   }
 
   async function handle(request) {
@@ -94,20 +177,15 @@ export function createWorkerHandler(post) {
           models.delete(request.modelId);
           // A URL is fetched here (or was preloaded); its bytes go back, so the client can
           // reload the model after a crash.
-          const fromUrl = request.url !== undefined;
-          const { model, bytes } = fromUrl
-            ? await modelFromUrl(request.url)
-            : { model: bodyfit.loadModelBytes(request.bytes) };
-          models.set(request.modelId, model);
-          const info = modelInfo(model);
-          const response = { type: "model", id, modelId: request.modelId, info };
-          const transfer = transfers(info);
-          if (fromUrl) {
-            response.bytes =
-              bytes.byteLength === bytes.buffer.byteLength ? bytes.buffer : bytes.slice().buffer;
-            transfer.push(response.bytes);
+          if (request.url !== undefined && request.progressive) return loadProgressively(request);
+          if (request.url !== undefined) {
+            const { model, bytes } = loadBytes(await downloadOf(request.url).done);
+            models.set(request.modelId, model);
+            return modelResponse(id, request.modelId, model, bytes);
           }
-          return post(response, transfer);
+          const model = bodyfit.loadModelBytes(request.bytes);
+          models.set(request.modelId, model);
+          return modelResponse(id, request.modelId, model, null);
         }
         case "estimate": {
           const model = models.get(request.modelId);
@@ -186,31 +264,9 @@ export function createWorkerHandler(post) {
     }
   }
 
-  /**
-   * Starts init's preload downloads at once, beside the module's own, and queues their loading
-   * right behind init: by the time the client asks for the model it is usually loaded.
-   */
+  /** Starts init's preload downloads at once, beside the module's own. */
   function preload(urls) {
-    for (const url of urls) {
-      const bytes = readSource(url);
-      bytes.catch(() => {}); // reported to the loadModel that claims it
-      const loaded = queue.then(async () => {
-        if (bodyfit === null || crashed !== null) throw new Error("the module did not start");
-        const b = await bytes;
-        try {
-          return loadBytes(b);
-        } catch (e) {
-          noteCrash(e); // loading runs outside handle(): a trap must still end the module
-          throw e;
-        }
-      });
-      loaded.catch(() => {});
-      preloaded.set(url, loaded);
-      queue = loaded.then(
-        () => {},
-        () => {},
-      );
-    }
+    for (const url of urls) if (!preloaded.has(url)) preloaded.set(url, startDownload(url));
   }
 
   return (request) => {

@@ -10,28 +10,37 @@
 // measurements needs. With the ridge used here, conditioning on all M measurements with
 // Σ_PP + λ·diag(Σ_PP) in place of Σ_PP reproduces B exactly (train.cpp).
 //
-// File format (little-endian, version kShapeModelVersion), loaded from bytes (the core does no
-// I/O):
+// File format (little-endian, version kShapeModelVersion; docs/model-format.md), loaded from bytes
+// (the core does no I/O):
 //   0   char[8]  magic "BFMODEL\0"
 //   8   uint32   format version
 //   12  uint32   header length H
 //   16  H bytes  JSON header (UTF-8), then zero padding to a multiple of 4
+//   ..  uint32   FNV-1a 32 of every byte before it (the header checksum: a prefix of the file can
+//                be trusted before the rest has arrived)
 //   D   arrays   at D + offset for each entry of header "arrays" (offsets multiples of 4, in table
-//                order, contiguous up to 4-byte padding)
+//                order, contiguous up to 4-byte padding), each with its own FNV-1a 32 ("fnv1a32")
 //   ..  uint32   FNV-1a 32 checksum (fnv1a32) of every byte before it
 // Header fields: format, units ("mm"), template {vertices, triangles}, components (K),
 // training_bodies (N), density_kg_m3, explained_variance [K], measurement_names [M], definitions
 // (MeasurementSet::toJson as an object: landmarks and measurements), regression {ridge_lambda,
-// standardised}, test_split {indices, ids}, provenance (object), arrays [{name, dtype, shape,
-// offset, bytes}]. dtypes: "f32", "f64", "u32", "i16". Arrays, in this order:
-//   faces            u32 [T, 3]
-//   mean             f32 [V, 3]
-//   basis            f32 [K, 3V] (column k of A is row k), or i16 [K, 3V] with
-//   basis_scale      f32 [K]     (present iff basis is i16): A_jk = basis[k][j] · basis_scale[k]
-//   variances        f64 [K]     σ_k² of the training weights
+// standardised}, test_split {indices, ids}, provenance (object), packing (packed storage only:
+// {mean_step_mm, basis_step_mm_per_sd}), arrays [{name, dtype, shape, offset, bytes, fnv1a32,
+// and for an encoded array encoding {codec: "meshopt-vertex-0", stride} or, for the basis,
+// chunks [{components, bytes}]}]. dtypes: "f32", "f64", "u32", "i16", "i32". Arrays, in this order
+// (small and needed first, the basis last and leading components first, so that a prefix of the
+// file already gives a linear body):
+//   faces            u32 [T, 3]   (packed: vertex codec, one triangle per 12-byte vertex)
+//   mean             f32 [V, 3]   (packed: i32 [V, 3], μ = value · mean_step_mm, vertex codec)
+//   variances        f64 [K]      σ_k² of the training weights
 //   joint_mean       f64 [K + M]
 //   joint_covariance f64 [K + M, K + M]  (row-major)
 //   regression       f64 [K, M + 1]      (row-major; last column is the intercept)
+//   basis_scale      f32 [K]      (int16 and packed): A_jk = basis[k][j] · basis_scale[k]
+//   basis            f32 [K, 3V] (column k of A is row k), or i16 [K, 3V]; packed: i16 in chunks
+//                    of consecutive components, each chunk the vertex codec's encoding of V
+//                    vertices holding the chunk's components' (x, y, z) values, zero-padded to a
+//                    multiple of 4 bytes
 #pragma once
 
 #include <Eigen/Core>
@@ -46,12 +55,20 @@
 
 namespace bodyfit {
 
-inline constexpr uint32_t kShapeModelVersion = 1;
+inline constexpr uint32_t kShapeModelVersion = 2;
 
 // How the principal directions are stored. kInt16 quantises each column to int16 with its own
 // scale (max |a| / 32767): half the bytes of float32; its reconstruction effect is measured by the
-// trainer (TrainingReport::quantisationMaxErrorMm) and kept ≤ 0.1 mm.
-enum class BasisStorage { kFloat32, kInt16 };
+// trainer (TrainingReport::quantisationMaxErrorMm) and kept ≤ 0.1 mm. kPacked quantises each
+// column for its own amplitude — one step in mm per standard deviation of its weight for all
+// (Parts::packedStepMm), so every component adds the same error over ±3 SD and a small one needs
+// few levels — and the mean to Parts::kPackedMeanStepMm, and entropy-codes them, and the faces,
+// with meshoptimizer's vertex codec along the template's vertex order (bodyfit/vertex_codec.h).
+enum class BasisStorage { kFloat32, kInt16, kPacked };
+// kPacked's default basis step (mm per SD) and its mean's step (a power of two, so μ is exact in
+// float32 and double alike).
+inline constexpr double kDefaultPackedStepMm = 1.0 / 256;
+inline constexpr double kPackedMeanStepMm = 1.0 / 1024;
 
 class ShapeModel {
  public:
@@ -76,6 +93,9 @@ class ShapeModel {
     std::vector<uint32_t> testIndices;  // held-out bodies: indices into the trainer's input
     std::vector<std::string> testIds;   // and their names (same length)
     std::string provenanceJson = "{}";  // a JSON object: sources, licences, seeds, tool version
+    // kPacked: the basis step in mm per SD of each weight (its error over ±3 SD, 1,000 random
+    // weight vectors, is tested ≤ 0.1 mm: tests/core/packed_model_test.cpp).
+    double packedStepMm = kDefaultPackedStepMm;
   };
 
   // InvalidArgument naming the first inconsistency: sizes that disagree with V / K / M, face
@@ -87,8 +107,22 @@ class ShapeModel {
   // shape disagrees with V / K / M, a non-finite value naming its array); ModelVersion for another
   // format version. Never reads outside [data, data + size).
   static Result<ShapeModel> fromBytes(const uint8_t* data, std::size_t size);
-  // Deterministic: the same model gives the same bytes.
+  // The model a prefix of a packed file holds (the first `size` bytes of a download still
+  // arriving; a whole file gives the whole model): the mean, the statistics and the leading
+  // components whose chunks have arrived, each chunk checked by its own checksum. Its linear
+  // bodies are the full model's without the missing components — the file orders them by
+  // variance, and conditioning the leading weights of a Gaussian on measurements is the marginal
+  // of conditioning all of them — so the rest only refines them. ModelFormat "incomplete" until
+  // the header, the small arrays and one chunk are in; otherwise fromBytes' errors.
+  struct Prefix;
+  static Result<Prefix> fromPrefix(const uint8_t* data, std::size_t size);
+  // Deterministic: the same model gives the same bytes. A kPacked model needs the vertex encoder:
+  // where there is none (the wasm build) it is written as kInt16.
   std::vector<uint8_t> toBytes() const;
+  // The same model with its basis (and, packed, its mean) stored as `storage`: what
+  // `bodyfit pack-model` writes. InvalidArgument for a step that is not finite and positive.
+  Result<ShapeModel> withBasisStorage(BasisStorage storage,
+                                      double packedStepMm = kDefaultPackedStepMm) const;
 
   std::size_t vertexCount() const { return parts_.vertexCount; }
   std::size_t triangleCount() const { return parts_.faces.size() / 3; }
@@ -102,6 +136,7 @@ class ShapeModel {
   const Eigen::VectorXd& mean() const { return parts_.mean; }
   const Eigen::MatrixXd& basis() const { return parts_.basis; }
   BasisStorage basisStorage() const { return parts_.basisStorage; }
+  double packedStepMm() const { return parts_.packedStepMm; }
   const Eigen::VectorXd& variances() const { return parts_.variances; }
   const Eigen::VectorXd& explainedVariance() const { return parts_.explainedVariance; }
   const Eigen::VectorXd& jointMean() const { return parts_.jointMean; }
@@ -141,6 +176,11 @@ class ShapeModel {
   static std::string inconsistency(const Parts& parts);
   void dequantiseBasis(const uint8_t* int16Values);
   std::vector<int16_t> quantisedBasis() const;
+};
+
+struct ShapeModel::Prefix {
+  ShapeModel model;
+  std::size_t fileBytes = 0;  // the whole file's size, as its header gives it
 };
 
 // Added to every ridge λ (standardised units) by the trainer and by conditioning alike, so the

@@ -41,7 +41,7 @@ struct TrainOptions {
   int cvFolds = 5;
   double densityKgPerM3 = 0;  // > 0: sets every volume measurement's density before measuring
   BasisStorage basisStorage =
-      BasisStorage::kInt16;          // falls back to float32 if int16 costs > 0.1 mm
+      BasisStorage::kPacked;         // falls back to float32 if quantising costs > 0.1 mm
   std::vector<std::string> bodyIds;  // names of the bodies for the test split (default "0", "1"…)
   // Subsets of measurement names to evaluate the held-out conditional-Gaussian regression with
   // (reported only; e.g. {stature, body_mass, chest, waist, hip}).
@@ -81,6 +81,7 @@ struct TrainingReport {
   RegressionError heldOutRegression;            // all measurements, the stored B
   std::vector<RegressionError> heldOutSubsets;  // conditional Gaussian, options.evaluationSubsets
   bool quantised = false;
+  BasisStorage basisStorage = BasisStorage::kFloat32;  // as stored
   double quantisationMaxErrorMm = 0;  // max vertex |int16 − float32 reconstruction|, every body
   double secondsMeasure = 0, secondsPca = 0, secondsSelect = 0, secondsRegression = 0;
   std::string toJson() const;  // pretty-printed

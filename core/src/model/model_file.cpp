@@ -2,6 +2,7 @@
 // defensively. The bytes may come from anywhere (a download, a user's file, a fuzzer), so every
 // header field's type is checked, every size is checked against the bytes actually present before
 // anything is allocated or read, and nothing throws.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -9,6 +10,7 @@
 
 #include "bodyfit/mesh_codec.h"
 #include "bodyfit/model.h"
+#include "bodyfit/vertex_codec.h"
 #include "io/byte_io.h"
 
 namespace bodyfit {
@@ -19,12 +21,23 @@ using ordered_json = nlohmann::ordered_json;
 constexpr char kMagic[8] = {'B', 'F', 'M', 'O', 'D', 'E', 'L', 0};
 constexpr io::ContainerFormat kFormat = {"shape model", "a bodyfit shape model file", kMagic,
                                          kShapeModelVersion};
+// Version 1 (before the header and array checksums and the packed storage) is still read, so that
+// `bodyfit pack-model` converts the models of that format; it is never written.
+constexpr uint32_t kLegacyVersion = 1;
 constexpr const char* kFormatName = "bodyfit shape model";
 // Deep enough for any header this code writes (definitions nest 5 levels), shallow enough that
 // serialising a hostile header again (recursive in nlohmann::json) cannot exhaust the stack.
 constexpr int kMaxHeaderDepth = 32;
 // Bounds that keep every size computation far from overflow (a body has ~13k vertices).
 constexpr uint64_t kMaxCount = uint64_t{1} << 31;
+// An encoded array may not claim to decode to more than this many times its encoded bytes (plus a
+// little): the codec's best case is ~64 (a zero byte lane costs 2 bits per 16 vertices), so this
+// bounds what a hostile table can make the reader allocate without refusing any real file.
+constexpr uint64_t kMaxExpansion = 256, kMaxExpansionSlack = 4096;
+constexpr const char* kVertexCodec = "meshopt-vertex-0";
+// Components per chunk of the packed basis: 2 × (x, y, z) int16 fill a 12-byte codec vertex with
+// no padding, and 19 chunks let a prefix of the file give a body early (the file's order).
+constexpr uint64_t kChunkComponents = 2;
 
 Status formatError(const std::string& what) { return io::formatError(kFormat, what); }
 
@@ -60,7 +73,7 @@ std::size_t align4(std::size_t n) { return (n + 3) & ~std::size_t{3}; }
   return worst;
 }
 
-enum class Dtype { kF32, kF64, kU32, kI16 };
+enum class Dtype { kF32, kF64, kU32, kI16, kI32 };
 struct DtypeInfo {
   Dtype dtype;
   const char* name;
@@ -69,7 +82,8 @@ struct DtypeInfo {
 constexpr DtypeInfo kDtypes[] = {{Dtype::kF32, "f32", 4},
                                  {Dtype::kF64, "f64", 8},
                                  {Dtype::kU32, "u32", 4},
-                                 {Dtype::kI16, "i16", 2}};
+                                 {Dtype::kI16, "i16", 2},
+                                 {Dtype::kI32, "i32", 4}};
 
 const DtypeInfo& info(Dtype d) {
   for (const DtypeInfo& i : kDtypes)
@@ -77,18 +91,73 @@ const DtypeInfo& info(Dtype d) {
   return kDtypes[0];
 }
 
-// One array as written: its bytes and its table entry.
+// A chunk of the packed basis: how many components, and its encoded bytes.
+struct Chunk {
+  uint64_t components = 0, bytes = 0;
+  uint32_t checksum = 0;
+};
+
+// The order the packed mean and basis list the vertices in: depth first along the template's
+// edges (from vertex 0, each vertex's neighbours by index), so that the codec's "previous vertex",
+// from which it predicts, is almost always a neighbour on the mesh. Derived from the faces, which
+// the file stores first: order[i] is the template index of the i-th vertex listed. Measured on
+// the default models: 12 % fewer bytes than the template's own order (docs/model-format.md).
+[[gnu::noinline]] std::vector<uint32_t> meshOrder(const std::vector<uint32_t>& faces, uint64_t v) {
+  std::vector<std::vector<uint32_t>> neighbours(static_cast<std::size_t>(v));
+  for (std::size_t t = 0; t + 2 < faces.size(); t += 3)
+    for (int e = 0; e < 3; ++e) {
+      const uint32_t a = faces[t + e], b = faces[t + (e + 1) % 3];
+      neighbours[a].push_back(b);
+      neighbours[b].push_back(a);
+    }
+  for (auto& n : neighbours) {
+    std::sort(n.begin(), n.end());
+    n.erase(std::unique(n.begin(), n.end()), n.end());
+  }
+  std::vector<uint32_t> order;
+  order.reserve(static_cast<std::size_t>(v));
+  std::vector<char> seen(static_cast<std::size_t>(v), 0);
+  std::vector<std::pair<uint32_t, std::size_t>> stack;  // vertex, next neighbour to try
+  for (uint32_t root = 0; root < v; ++root) {
+    if (seen[root]) continue;
+    seen[root] = 1;
+    order.push_back(root);
+    stack.push_back({root, 0});
+    while (!stack.empty()) {
+      auto& [at, next] = stack.back();
+      const std::vector<uint32_t>& n = neighbours[at];
+      while (next < n.size() && seen[n[next]]) ++next;
+      if (next == n.size()) {
+        stack.pop_back();
+        continue;
+      }
+      const uint32_t w = n[next++];
+      seen[w] = 1;
+      order.push_back(w);
+      stack.push_back({w, 0});
+    }
+  }
+  return order;
+}
+
+// The codec vertex of a basis chunk: its components' (x, y, z) int16, padded to 4 bytes.
+uint64_t chunkStride(uint64_t components) { return (components * 6 + 3) & ~uint64_t{3}; }
+
+// One array as written: its bytes and its table entry (`stride` > 0: the bytes are the vertex
+// codec's, of vertices that size; `chunks`: the packed basis).
 struct OutArray {
   std::string name;
   Dtype dtype;
   std::vector<uint64_t> shape;
   std::vector<uint8_t> bytes;
+  uint64_t stride = 0;
+  std::vector<Chunk> chunks;
 };
 
 template <typename T>
 OutArray makeArray(const std::string& name, Dtype dtype, std::vector<uint64_t> shape,
                    const std::vector<T>& values) {
-  OutArray a{name, dtype, std::move(shape), {}};
+  OutArray a{name, dtype, std::move(shape), {}, 0, {}};
   a.bytes.resize(values.size() * sizeof(T));
   if (!values.empty()) std::memcpy(a.bytes.data(), values.data(), a.bytes.size());
   return a;
@@ -114,6 +183,11 @@ struct InArray {
   Dtype dtype = Dtype::kF32;
   std::vector<uint64_t> shape;
   uint64_t count = 0, offset = 0, bytes = 0;
+  uint32_t checksum = 0;
+  uint64_t stride = 0;        // > 0: vertex-codec encoded, vertices of this many bytes
+  std::vector<Chunk> chunks;  // the packed basis's chunks (then stride is 0)
+  bool unchecked = false;     // no checksum of its own (a version-1 file's; a partial basis)
+  bool encoded() const { return stride > 0 || !chunks.empty(); }
 };
 
 // Typed header access: a missing or mistyped field is a ModelFormat error naming it.
@@ -170,10 +244,64 @@ class Header {
   std::string where_;
 };
 
+// An encoded array's "encoding" ({codec, stride}) or, for the packed basis, its "chunks"
+// ([{components, bytes, fnv1a32}], consecutive components from the first, K in all).
+Status parseEncoding(const ordered_json& entry, InArray& a) {
+  const Header h(entry, "array '" + a.name + "'");
+  if (h.find("encoding") && h.find("chunks"))
+    return formatError("array '" + a.name + "' has both an encoding and chunks");
+  if (h.find("encoding")) {
+    const ordered_json* encoding = nullptr;
+    BODYFIT_RETURN_IF_ERROR(h.object("encoding", encoding));
+    const Header e(*encoding, "array '" + a.name + "' encoding");
+    std::string codec;
+    BODYFIT_RETURN_IF_ERROR(e.string("codec", codec));
+    if (codec != kVertexCodec)
+      return formatError("array '" + a.name + "' has codec '" + codec + "', this build reads '" +
+                         kVertexCodec + "'");
+    BODYFIT_RETURN_IF_ERROR(e.count("stride", a.stride, 256));
+    if (a.stride == 0 || a.stride % 4 != 0 || (a.count * info(a.dtype).size) % a.stride != 0)
+      return formatError("array '" + a.name + "' encoding stride " + std::to_string(a.stride) +
+                         " must be a multiple of 4 in [4, 256] that divides its " +
+                         std::to_string(a.count * info(a.dtype).size) + " bytes");
+    if (a.count == 0) return formatError("array '" + a.name + "' is encoded but empty");
+  }
+  if (!h.find("chunks")) return Status::ok();
+  const ordered_json* chunks = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.array("chunks", chunks));
+  if (a.shape.size() != 2 || a.dtype != Dtype::kI16)
+    return formatError("array '" + a.name + "' has chunks but is not an i16 [K, 3V] basis");
+  uint64_t components = 0, bytes = 0;
+  for (const ordered_json& c : *chunks) {
+    if (!c.is_object()) return formatError("a chunk of array '" + a.name + "' is not an object");
+    const Header ch(c, "a chunk of array '" + a.name + "'");
+    Chunk chunk;
+    uint64_t checksum = 0;
+    BODYFIT_RETURN_IF_ERROR(ch.count("components", chunk.components, 42));
+    BODYFIT_RETURN_IF_ERROR(ch.count("bytes", chunk.bytes));
+    BODYFIT_RETURN_IF_ERROR(ch.count("fnv1a32", checksum, std::numeric_limits<uint32_t>::max()));
+    if (chunk.components == 0)
+      return formatError("a chunk of array '" + a.name +
+                         "' has field 'components' 0, allowed [1, 42]");
+    chunk.checksum = static_cast<uint32_t>(checksum);
+    components += chunk.components;
+    bytes += chunk.bytes;
+    a.chunks.push_back(chunk);
+  }
+  if (a.chunks.empty()) return formatError("array '" + a.name + "' has no chunks");
+  if (components != a.shape[0] || bytes != a.bytes)
+    return formatError("the chunks of array '" + a.name + "' hold " + std::to_string(components) +
+                       " components in " + std::to_string(bytes) + " bytes; the array has " +
+                       std::to_string(a.shape[0]) + " in " + std::to_string(a.bytes));
+  if (a.shape[1] % 3 != 0)
+    return formatError("array '" + a.name + "' rows must hold 3 values per vertex");
+  return Status::ok();
+}
+
 // `truncated` tells a file too short for its table (reported before the checksum, as such) from
 // other table errors (reported after it: they are usually corruption).
-Status parseArrayTable(const ordered_json& table, std::size_t dataLimit, std::vector<InArray>& out,
-                       bool& truncated) {
+Status parseArrayTable(const ordered_json& table, std::size_t dataLimit, bool legacy,
+                       std::vector<InArray>& out, bool& truncated) {
   uint64_t expectedOffset = 0;
   for (const ordered_json& e : table) {
     if (!e.is_object()) return formatError("an entry of the array table is not an object");
@@ -190,8 +318,11 @@ Status parseArrayTable(const ordered_json& table, std::size_t dataLimit, std::ve
     BODYFIT_RETURN_IF_ERROR(h.array("shape", shape));
     if (shape->empty() || shape->size() > 4)
       return formatError("array '" + a.name + "' must have 1 to 4 dimensions");
-    // Element count, bounded by what the data section can hold: no overflow, no huge allocation.
-    const uint64_t limit = dataLimit / info(a.dtype).size;
+    // Element count, bounded by what the data section can hold (an encoded array's by what its
+    // encoding can expand to): no overflow, no huge allocation.
+    const bool encoded = !legacy && (e.contains("encoding") || e.contains("chunks"));
+    const uint64_t limit =
+        (encoded ? kMaxExpansion * dataLimit + kMaxExpansionSlack : dataLimit) / info(a.dtype).size;
     a.count = 1;
     for (const ordered_json& d : *shape) {
       if (!d.is_number_unsigned())
@@ -206,9 +337,19 @@ Status parseArrayTable(const ordered_json& table, std::size_t dataLimit, std::ve
     }
     BODYFIT_RETURN_IF_ERROR(h.count("offset", a.offset, std::numeric_limits<uint64_t>::max()));
     BODYFIT_RETURN_IF_ERROR(h.count("bytes", a.bytes, std::numeric_limits<uint64_t>::max()));
-    if (a.bytes != a.count * info(a.dtype).size)
+    a.unchecked = legacy;
+    if (!legacy) {
+      uint64_t checksum = 0;
+      BODYFIT_RETURN_IF_ERROR(h.count("fnv1a32", checksum, std::numeric_limits<uint32_t>::max()));
+      a.checksum = static_cast<uint32_t>(checksum);
+      BODYFIT_RETURN_IF_ERROR(parseEncoding(e, a));
+    }
+    if (!a.encoded() && a.bytes != a.count * info(a.dtype).size)
       return formatError("array '" + a.name + "': " + std::to_string(a.bytes) +
                          " bytes disagree with its shape " + shapeText(a.shape) + " of " + dtype);
+    if (a.encoded() && a.count * info(a.dtype).size > kMaxExpansion * a.bytes + kMaxExpansionSlack)
+      return formatError("array '" + a.name + "' of shape " + shapeText(a.shape) +
+                         " cannot decode from " + std::to_string(a.bytes) + " encoded bytes");
     if (a.offset != expectedOffset)
       return formatError("array '" + a.name + "' at offset " + std::to_string(a.offset) +
                          ", expected " + std::to_string(expectedOffset));
@@ -231,13 +372,52 @@ struct Expected {
   std::vector<uint64_t> shape;
 };
 
-// An array's values from the data section (`section` reads it from its first byte).
-template <typename T>
-Status readAs(io::ByteReader section, const InArray& a, std::vector<T>& out) {
-  if (!section.seek(static_cast<std::size_t>(a.offset)) ||
-      !section.getArray(static_cast<std::size_t>(a.count), out))
+// Whether [data, data + bytes) has the checksum its table entry gives. The fuzz build skips the
+// checksums so mutated inputs reach the checks after them (tests/fuzz/run_fuzz.sh).
+bool checksumOk(const uint8_t* data, uint64_t bytes, uint32_t checksum) {
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+  (void)data, (void)bytes, (void)checksum;
+  return true;
+#else
+  return fnv1a32(data, static_cast<std::size_t>(bytes)) == checksum;
+#endif
+}
+
+// The stored bytes of an array, present and matching their checksum.
+Result<const uint8_t*> storedBytes(const uint8_t* section, std::size_t sectionBytes,
+                                   const InArray& a) {
+  if (a.offset > sectionBytes || a.bytes > sectionBytes - a.offset)
     return formatError("truncated: array '" + a.name + "'");
+  const uint8_t* bytes = section + a.offset;
+  if (!a.unchecked && !checksumOk(bytes, a.bytes, a.checksum))
+    return formatError("array '" + a.name + "' fails its checksum (corrupt bytes)");
+  return bytes;
+}
+
+// Decodes vertex-codec bytes into exactly `size` bytes of `stride`-byte vertices.
+Status decodeInto(uint8_t* dst, uint64_t size, uint64_t stride, const uint8_t* src,
+                  uint64_t srcBytes, const std::string& what) {
+  if (!codec::decodeVertexBuffer(dst, static_cast<std::size_t>(size / stride),
+                                 static_cast<std::size_t>(stride), src,
+                                 static_cast<std::size_t>(srcBytes)))
+    return formatError(what + ": its encoded bytes do not decode (corrupt or not " + kVertexCodec +
+                       ")");
   return Status::ok();
+}
+
+// An array's values, raw or decoded, from the data section.
+template <typename T>
+Status readAs(const uint8_t* section, std::size_t sectionBytes, const InArray& a,
+              std::vector<T>& out) {
+  BODYFIT_ASSIGN_OR_RETURN(const uint8_t* bytes, storedBytes(section, sectionBytes, a));
+  if (!a.chunks.empty()) return formatError("array '" + a.name + "' may not have chunks");
+  out.resize(static_cast<std::size_t>(a.count));
+  if (a.stride == 0) {
+    if (a.count) std::memcpy(out.data(), bytes, static_cast<std::size_t>(a.count * sizeof(T)));
+    return Status::ok();
+  }
+  return decodeInto(reinterpret_cast<uint8_t*>(out.data()), a.count * sizeof(T), a.stride, bytes,
+                    a.bytes, "array '" + a.name + "'");
 }
 
 template <typename T>
@@ -264,10 +444,11 @@ template <typename T>
 }
 
 /** A row-major f64 array of the file as a rows × cols matrix; its values must be finite. */
-[[gnu::noinline]] Status readF64Matrix(const io::ByteReader& section, const InArray& a,
-                                       uint64_t rows, uint64_t cols, Eigen::MatrixXd& out) {
+[[gnu::noinline]] Status readF64Matrix(const uint8_t* section, std::size_t sectionBytes,
+                                       const InArray& a, uint64_t rows, uint64_t cols,
+                                       Eigen::MatrixXd& out) {
   std::vector<double> values;
-  BODYFIT_RETURN_IF_ERROR(readAs(section, a, values));
+  BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, a, values));
   BODYFIT_RETURN_IF_ERROR(checkFinite(values, a.name));
   out.resize(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
   for (uint64_t r = 0; r < rows; ++r)
@@ -281,6 +462,7 @@ template <typename T>
 // The file as far as fromBytes reads it before the fields: the header JSON, its array table, and
 // the data section the table points into.
 struct FileLayout {
+  uint32_t version = kShapeModelVersion;
   ordered_json header;
   std::vector<InArray> arrays;
   const uint8_t* data = nullptr;  // the data section
@@ -290,20 +472,25 @@ struct FileLayout {
 // The header text: what the table is parsed from. `truncated` as parseArrayTable sets it.
 Status parseHeader(const std::string& text, std::size_t dataLimit, FileLayout& out,
                    bool& truncated) {
+  const bool legacy = out.version == kLegacyVersion;
   if (jsonDepth(text) > kMaxHeaderDepth) return formatError("header JSON nests too deep");
   out.header = ordered_json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (out.header.is_discarded() || !out.header.is_object())
     return formatError("header is not a JSON object");
   const ordered_json* table = nullptr;
   BODYFIT_RETURN_IF_ERROR(Header(out.header).array("arrays", table));
-  return parseArrayTable(*table, dataLimit, out.arrays, truncated);
+  return parseArrayTable(*table, dataLimit, legacy, out.arrays, truncated);
 }
 
 // The envelope, the header and its array table. They are parsed before the checksum is checked,
 // so that a short file is reported as truncated; any other header error waits for the checksum,
 // because a flipped byte is best reported as corruption.
 Result<FileLayout> readLayout(const uint8_t* data, std::size_t size) {
-  BODYFIT_ASSIGN_OR_RETURN(io::ByteReader r, io::openContainer(data, size, kFormat));
+  io::ContainerFormat format = kFormat;
+  uint32_t version = 0;
+  if (data != nullptr && size >= io::kEnvelopeBytes) std::memcpy(&version, data + 8, 4);
+  if (version == kLegacyVersion) format.version = kLegacyVersion;
+  BODYFIT_ASSIGN_OR_RETURN(io::ByteReader r, io::openContainer(data, size, format));
   uint32_t headerBytes = 0;
   std::string text;
   if (!r.get(headerBytes))
@@ -312,7 +499,15 @@ Result<FileLayout> readLayout(const uint8_t* data, std::size_t size) {
     return formatError("truncated: the header needs " + std::to_string(headerBytes) +
                        " bytes, the file has " + std::to_string(r.remaining()));
   if (!r.alignTo4()) return formatError("truncated after the header");
+  const std::size_t headerEnd = r.position();
+  uint32_t headerChecksum = 0;
+  if (version != kLegacyVersion) {
+    if (!r.get(headerChecksum)) return formatError("truncated after the header");
+    if (!checksumOk(data, headerEnd, headerChecksum))
+      return formatError("header checksum mismatch (corrupt bytes)");
+  }
   FileLayout layout;
+  layout.version = format.version;
   layout.data = data + r.position();
   layout.dataBytes = r.remaining();
   bool truncated = false;
@@ -428,23 +623,31 @@ const InArray* findArray(const std::vector<InArray>& arrays, const char* name) {
   return nullptr;
 }
 
+// The basis's storage, as its table entry shows it.
+Result<BasisStorage> storageOf(const InArray& basis) {
+  if (basis.dtype == Dtype::kF32 && !basis.encoded()) return BasisStorage::kFloat32;
+  if (basis.dtype == Dtype::kI16 && !basis.encoded()) return BasisStorage::kInt16;
+  if (basis.dtype == Dtype::kI16 && !basis.chunks.empty()) return BasisStorage::kPacked;
+  return formatError("array 'basis' has dtype " + std::string(info(basis.dtype).name) +
+                     (basis.encoded() ? " encoded without chunks" : "") +
+                     ", expected f32, i16 or i16 in chunks");
+}
+
 // Every array present, of the dtype and shape V, T, K, M imply, and no other; the basis may be
-// f32 or i16 (then with its scales).
+// f32, i16 (then with its scales) or packed (i16 in chunks, with its scales and an i32 mean).
 Result<const InArray*> checkArrays(const std::vector<InArray>& arrays, const Dimensions& d) {
   const InArray* basis = findArray(arrays, "basis");
   if (!basis) return formatError("array 'basis' is missing");
-  if (basis->dtype != Dtype::kF32 && basis->dtype != Dtype::kI16)
-    return formatError("array 'basis' has dtype " + std::string(info(basis->dtype).name) +
-                       ", expected f32 or i16");
+  BODYFIT_ASSIGN_OR_RETURN(const BasisStorage storage, storageOf(*basis));
   const uint64_t v = d.v, t = d.t, k = d.k, m = d.m;
+  const Dtype meanDtype = storage == BasisStorage::kPacked ? Dtype::kI32 : Dtype::kF32;
   std::vector<Expected> expected = {
-      {"faces", Dtype::kU32, {t, 3}},          {"mean", Dtype::kF32, {v, 3}},
+      {"faces", Dtype::kU32, {t, 3}},          {"mean", meanDtype, {v, 3}},
       {"basis", basis->dtype, {k, 3 * v}},     {"variances", Dtype::kF64, {k}},
       {"joint_mean", Dtype::kF64, {k + m}},    {"joint_covariance", Dtype::kF64, {k + m, k + m}},
       {"regression", Dtype::kF64, {k, m + 1}},
   };
-  if (basis->dtype == Dtype::kI16)
-    expected.insert(expected.begin() + 3, {"basis_scale", Dtype::kF32, {k}});
+  if (storage != BasisStorage::kFloat32) expected.push_back({"basis_scale", Dtype::kF32, {k}});
   for (const InArray& a : arrays) {
     bool knownName = false;
     for (const Expected& e : expected) knownName |= a.name == e.name;
@@ -477,42 +680,115 @@ Result<const ordered_json*> definitionsFor(const Header& h, uint64_t v) {
   return definitions;
 }
 
-// faces and mean, checked; the f32 basis (an i16 basis is dequantised by the caller, with the
-// scales read here into `basisScale`); the f64 arrays.
+// The packed basis: each chunk decoded and spread into its columns of A (values × scales).
+[[gnu::noinline]] Status readPackedBasis(const FileLayout& layout, const InArray& a, uint64_t v,
+                                         const std::vector<uint32_t>& order,
+                                         const std::vector<float>& scales, Eigen::MatrixXd& out) {
+  BODYFIT_ASSIGN_OR_RETURN(const uint8_t* bytes, storedBytes(layout.data, layout.dataBytes, a));
+  out.resize(static_cast<Eigen::Index>(3 * v), static_cast<Eigen::Index>(a.shape[0]));
+  std::vector<int16_t> decoded;
+  Eigen::Index column = 0;
+  for (std::size_t i = 0; i < a.chunks.size(); ++i) {
+    const Chunk& chunk = a.chunks[i];
+    const std::string what = "chunk " + std::to_string(i) + " of array 'basis'";
+    if (!checksumOk(bytes, chunk.bytes, chunk.checksum))
+      return formatError(what + " fails its checksum (corrupt bytes)");
+    const uint64_t stride = chunkStride(chunk.components);
+    decoded.resize(static_cast<std::size_t>(v * stride / 2));
+    BODYFIT_RETURN_IF_ERROR(decodeInto(reinterpret_cast<uint8_t*>(decoded.data()), v * stride,
+                                       stride, bytes, chunk.bytes, what));
+    const std::size_t perVertex = static_cast<std::size_t>(stride / 2);
+    for (uint64_t c = 0; c < chunk.components; ++c, ++column) {
+      const double scale = static_cast<double>(scales[static_cast<std::size_t>(column)]);
+      double* col = out.col(column).data();
+      const int16_t* in = decoded.data() + 3 * c;
+      for (uint64_t i = 0; i < v; ++i, in += perVertex)
+        for (int xyz = 0; xyz < 3; ++xyz)
+          col[3 * std::size_t{order[i]} + xyz] = static_cast<double>(in[xyz]) * scale;
+    }
+    bytes += chunk.bytes;
+  }
+  return Status::ok();
+}
+
+// faces and mean, checked; the f32 or packed basis (an i16 basis is dequantised by the caller,
+// with the scales read here into `basisScale`); the f64 arrays.
 Status readArrays(const FileLayout& layout, const InArray& basis, const Dimensions& d,
                   ShapeModel::Parts& p, std::vector<float>& basisScale) {
-  const io::ByteReader section(layout.data, layout.dataBytes);
+  const uint8_t* section = layout.data;
+  const std::size_t sectionBytes = layout.dataBytes;
   auto array = [&](const char* name) -> const InArray& { return *findArray(layout.arrays, name); };
-  BODYFIT_RETURN_IF_ERROR(readAs(section, array("faces"), p.faces));
+  BODYFIT_ASSIGN_OR_RETURN(p.basisStorage, storageOf(basis));
+  BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("faces"), p.faces));
   BODYFIT_RETURN_IF_ERROR(checkFaces(p.faces, d.v));
-  std::vector<float> mean;
-  BODYFIT_RETURN_IF_ERROR(readAs(section, array("mean"), mean));
-  BODYFIT_RETURN_IF_ERROR(checkFinite(mean, "mean"));
-  p.mean = toDouble(mean);
-  if (basis.dtype == Dtype::kI16) {
-    BODYFIT_RETURN_IF_ERROR(readAs(section, array("basis_scale"), basisScale));
-    BODYFIT_RETURN_IF_ERROR(checkFinite(basisScale, "basis_scale"));
-    for (float s : basisScale)
-      if (!(s > 0)) return formatError("array 'basis_scale' must be positive");
-    p.basisStorage = BasisStorage::kInt16;
+  std::vector<uint32_t> order;
+  if (p.basisStorage == BasisStorage::kPacked) {
+    order = meshOrder(p.faces, d.v);
+    if (order.size() != d.v) return formatError("the faces do not give every vertex an order");
+    std::vector<int32_t> mean;
+    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("mean"), mean));
+    p.mean.resize(static_cast<Eigen::Index>(mean.size()));
+    for (uint64_t i = 0; i < d.v; ++i)
+      for (int xyz = 0; xyz < 3; ++xyz)
+        p.mean[static_cast<Eigen::Index>(3 * std::size_t{order[i]} + xyz)] =
+            mean[3 * i + xyz] * kPackedMeanStepMm;
   } else {
+    std::vector<float> mean;
+    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("mean"), mean));
+    BODYFIT_RETURN_IF_ERROR(checkFinite(mean, "mean"));
+    p.mean = toDouble(mean);
+  }
+  if (p.basisStorage == BasisStorage::kFloat32) {
     std::vector<float> values;
-    BODYFIT_RETURN_IF_ERROR(readAs(section, basis, values));
+    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, basis, values));
     BODYFIT_RETURN_IF_ERROR(checkFinite(values, "basis"));
     p.basis = Eigen::Map<const Eigen::MatrixXf>(values.data(), static_cast<Eigen::Index>(3 * d.v),
                                                 static_cast<Eigen::Index>(d.k))
                   .cast<double>();
-    p.basisStorage = BasisStorage::kFloat32;
+  } else {
+    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("basis_scale"), basisScale));
+    BODYFIT_RETURN_IF_ERROR(checkFinite(basisScale, "basis_scale"));
+    for (float s : basisScale)
+      if (!(s > 0)) return formatError("array 'basis_scale' must be positive");
+    if (p.basisStorage == BasisStorage::kPacked)
+      BODYFIT_RETURN_IF_ERROR(readPackedBasis(layout, basis, d.v, order, basisScale, p.basis));
+    else
+      BODYFIT_RETURN_IF_ERROR(storedBytes(section, sectionBytes, basis).status());
   }
   const uint64_t k = d.k, m = d.m;
   Eigen::MatrixXd variances, jointMean;
-  BODYFIT_RETURN_IF_ERROR(readF64Matrix(section, array("variances"), k, 1, variances));
-  BODYFIT_RETURN_IF_ERROR(readF64Matrix(section, array("joint_mean"), k + m, 1, jointMean));
   BODYFIT_RETURN_IF_ERROR(
-      readF64Matrix(section, array("joint_covariance"), k + m, k + m, p.jointCovariance));
-  BODYFIT_RETURN_IF_ERROR(readF64Matrix(section, array("regression"), k, m + 1, p.regression));
+      readF64Matrix(section, sectionBytes, array("variances"), k, 1, variances));
+  BODYFIT_RETURN_IF_ERROR(
+      readF64Matrix(section, sectionBytes, array("joint_mean"), k + m, 1, jointMean));
+  BODYFIT_RETURN_IF_ERROR(readF64Matrix(section, sectionBytes, array("joint_covariance"), k + m,
+                                        k + m, p.jointCovariance));
+  BODYFIT_RETURN_IF_ERROR(
+      readF64Matrix(section, sectionBytes, array("regression"), k, m + 1, p.regression));
   p.variances = variances.col(0);
   p.jointMean = jointMean.col(0);
+  return Status::ok();
+}
+
+// The packed file's quantisation steps: the mean's must be this build's (so that loading and
+// writing again give the same bytes); the basis's is a record (the scales dequantise).
+Status readPacking(const Header& h, ShapeModel::Parts& p) {
+  const ordered_json* packing = nullptr;
+  BODYFIT_RETURN_IF_ERROR(h.object("packing", packing));
+  const Header ph(*packing, "packing");
+  double meanStep = 0;
+  BODYFIT_RETURN_IF_ERROR(ph.number("mean_step_mm", meanStep));
+  if (meanStep != kPackedMeanStepMm)
+    return formatError("packing field 'mean_step_mm' is " + std::to_string(meanStep) +
+                       ", this build reads " + std::to_string(kPackedMeanStepMm));
+  BODYFIT_RETURN_IF_ERROR(ph.number("basis_step_mm_per_sd", p.packedStepMm));
+  std::string order;
+  BODYFIT_RETURN_IF_ERROR(ph.string("vertex_order", order));
+  if (order != "depth-first")
+    return formatError("packing field 'vertex_order' is '" + order +
+                       "', this build reads 'depth-first'");
+  if (!(p.packedStepMm > 0))
+    return formatError("packing field 'basis_step_mm_per_sd' must be positive");
   return Status::ok();
 }
 
@@ -530,10 +806,50 @@ Status readDefinitions(const ordered_json& definitions, const std::vector<std::s
 
 }  // namespace
 
+namespace {
+
+// An array's values as the vertex codec's encoding of `stride`-byte vertices.
+template <typename T>
+OutArray encodedArray(const std::string& name, Dtype dtype, std::vector<uint64_t> shape,
+                      const std::vector<T>& values, uint64_t stride) {
+  OutArray a{name, dtype, std::move(shape), {}, stride, {}};
+  a.bytes = codec::encodeVertexBuffer(reinterpret_cast<const uint8_t*>(values.data()),
+                                      values.size() * sizeof(T) / stride, stride);
+  return a;
+}
+
+// The packed basis: K × 3V int16 (column k contiguous) in chunks of kChunkComponents components,
+// each the codec's encoding of V vertices holding its components' (x, y, z).
+OutArray packedBasis(const std::vector<int16_t>& q, uint64_t v, uint64_t k,
+                     const std::vector<uint32_t>& order) {
+  OutArray a{"basis", Dtype::kI16, {k, 3 * v}, {}, 0, {}};
+  for (uint64_t first = 0; first < k; first += kChunkComponents) {
+    const uint64_t n = std::min(kChunkComponents, k - first), stride = chunkStride(n);
+    std::vector<int16_t> vertices(static_cast<std::size_t>(v * stride / 2), 0);
+    for (uint64_t i = 0; i < v; ++i)
+      for (uint64_t c = 0; c < n; ++c)
+        for (uint64_t xyz = 0; xyz < 3; ++xyz)
+          vertices[i * stride / 2 + 3 * c + xyz] = q[(first + c) * 3 * v + 3 * order[i] + xyz];
+    const std::vector<uint8_t> bytes =
+        codec::encodeVertexBuffer(reinterpret_cast<const uint8_t*>(vertices.data()),
+                                  static_cast<std::size_t>(v), static_cast<std::size_t>(stride));
+    a.chunks.push_back({n, bytes.size(), fnv1a32(bytes.data(), bytes.size())});
+    a.bytes.insert(a.bytes.end(), bytes.begin(), bytes.end());
+  }
+  return a;
+}
+
+}  // namespace
+
 std::vector<uint8_t> ShapeModel::toBytes() const {
   const Parts& p = parts_;
   const uint64_t v = p.vertexCount, t = p.faces.size() / 3, k = components(),
                  m = measurementCount();
+  // Without an encoder (the wasm build) a packed model is written as int16: its mean, multiples
+  // of 2^-10 mm below 2^14 mm, is exact in float32.
+  BasisStorage storage = p.basisStorage;
+  if (storage == BasisStorage::kPacked && !codec::canEncodeVertexBuffer())
+    storage = BasisStorage::kInt16;
   ordered_json h;
   h["format"] = kFormatName;
   h["units"] = "mm";
@@ -548,18 +864,28 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   h["regression"] = {{"ridge_lambda", p.ridgeLambda}, {"standardised", true}};
   h["test_split"] = {{"indices", p.testIndices}, {"ids", p.testIds}};
   h["provenance"] = ordered_json::parse(p.provenanceJson, nullptr, false);
+  if (storage == BasisStorage::kPacked)
+    h["packing"] = {{"mean_step_mm", kPackedMeanStepMm},
+                    {"basis_step_mm_per_sd", p.packedStepMm},
+                    {"vertex_order", "depth-first"}};
 
+  // Small and needed first, the basis last with its leading components first (model.h).
   std::vector<OutArray> arrays;
-  arrays.push_back(makeArray("faces", Dtype::kU32, {t, 3}, p.faces));
-  std::vector<float> mean(p.mean.data(), p.mean.data() + p.mean.size());
-  arrays.push_back(makeArray("mean", Dtype::kF32, {v, 3}, mean));
-  if (p.basisStorage == BasisStorage::kInt16) {
-    arrays.push_back(makeArray("basis", Dtype::kI16, {k, 3 * v}, quantisedBasis()));
-    arrays.push_back(makeArray("basis_scale", Dtype::kF32, {k}, basisScale_));
+  std::vector<uint32_t> order;  // packed: the vertices' order in the mean and the basis
+  if (storage == BasisStorage::kPacked) {
+    arrays.push_back(encodedArray("faces", Dtype::kU32, {t, 3}, p.faces, 12));
+    order = meshOrder(p.faces, v);
+    std::vector<int32_t> mean(static_cast<std::size_t>(p.mean.size()));
+    for (uint64_t i = 0; i < v; ++i)
+      for (int xyz = 0; xyz < 3; ++xyz)
+        mean[3 * i + xyz] = static_cast<int32_t>(
+            std::lround(p.mean[static_cast<Eigen::Index>(3 * std::size_t{order[i]} + xyz)] /
+                        kPackedMeanStepMm));
+    arrays.push_back(encodedArray("mean", Dtype::kI32, {v, 3}, mean, 12));
   } else {
-    const Eigen::MatrixXf basis = p.basis.cast<float>();  // column-major: direction k contiguous
-    arrays.push_back(makeArray("basis", Dtype::kF32, {k, 3 * v},
-                               std::vector<float>(basis.data(), basis.data() + basis.size())));
+    arrays.push_back(makeArray("faces", Dtype::kU32, {t, 3}, p.faces));
+    std::vector<float> mean(p.mean.data(), p.mean.data() + p.mean.size());
+    arrays.push_back(makeArray("mean", Dtype::kF32, {v, 3}, mean));
   }
   arrays.push_back(makeArray("variances", Dtype::kF64, {k},
                              std::vector<double>(p.variances.data(), p.variances.data() + k)));
@@ -568,15 +894,33 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   arrays.push_back(
       makeArray("joint_covariance", Dtype::kF64, {k + m, k + m}, rowMajor(p.jointCovariance)));
   arrays.push_back(makeArray("regression", Dtype::kF64, {k, m + 1}, rowMajor(p.regression)));
+  if (storage == BasisStorage::kFloat32) {
+    const Eigen::MatrixXf basis = p.basis.cast<float>();  // column-major: direction k contiguous
+    arrays.push_back(makeArray("basis", Dtype::kF32, {k, 3 * v},
+                               std::vector<float>(basis.data(), basis.data() + basis.size())));
+  } else {
+    arrays.push_back(makeArray("basis_scale", Dtype::kF32, {k}, basisScale_));
+    if (storage == BasisStorage::kPacked)
+      arrays.push_back(packedBasis(quantisedBasis(), v, k, order));
+    else
+      arrays.push_back(makeArray("basis", Dtype::kI16, {k, 3 * v}, quantisedBasis()));
+  }
 
   ordered_json table = ordered_json::array();
   std::size_t offset = 0;
   for (const OutArray& a : arrays) {
-    table.push_back({{"name", a.name},
-                     {"dtype", info(a.dtype).name},
-                     {"shape", a.shape},
-                     {"offset", offset},
-                     {"bytes", a.bytes.size()}});
+    ordered_json entry = {
+        {"name", a.name},          {"dtype", info(a.dtype).name},
+        {"shape", a.shape},        {"offset", offset},
+        {"bytes", a.bytes.size()}, {"fnv1a32", fnv1a32(a.bytes.data(), a.bytes.size())}};
+    if (a.stride > 0) entry["encoding"] = {{"codec", kVertexCodec}, {"stride", a.stride}};
+    if (!a.chunks.empty()) {
+      entry["chunks"] = ordered_json::array();
+      for (const Chunk& c : a.chunks)
+        entry["chunks"].push_back(
+            {{"components", c.components}, {"bytes", c.bytes}, {"fnv1a32", c.checksum}});
+    }
+    table.push_back(entry);
     offset = align4(offset + a.bytes.size());
   }
   h["arrays"] = table;
@@ -587,6 +931,7 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   w.put(static_cast<uint32_t>(text.size()));
   w.putBytes(text.data(), text.size());
   w.alignTo4();
+  w.put(fnv1a32(w.bytes().data(), w.size()));
   for (const OutArray& a : arrays) {
     w.putArray(a.bytes);
     w.alignTo4();
@@ -602,6 +947,8 @@ Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) 
   Parts p;
   BODYFIT_RETURN_IF_ERROR(readHeaderFields(h, d, names, p));
   BODYFIT_ASSIGN_OR_RETURN(const InArray* basis, checkArrays(layout.arrays, d));
+  if (storageOf(*basis).value() == BasisStorage::kPacked)
+    BODYFIT_RETURN_IF_ERROR(readPacking(h, p));
   BODYFIT_ASSIGN_OR_RETURN(const ordered_json* definitions, definitionsFor(h, d.v));
   ShapeModel model;
   BODYFIT_RETURN_IF_ERROR(readArrays(layout, *basis, d, p, model.basisScale_));
@@ -611,6 +958,124 @@ Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) 
     model.dequantiseBasis(layout.data + basis->offset);
   if (std::string why = inconsistency(model.parts_); !why.empty()) return formatError(why);
   return model;
+}
+
+}  // namespace bodyfit
+
+namespace bodyfit {
+namespace {
+
+// A prefix of a file: its layout (dataBytes: the data present so far) and the whole file's size.
+struct PrefixLayout {
+  FileLayout layout;
+  std::size_t fileBytes = 0;
+};
+
+// The envelope, the header (its checksum checked) and the array table of a file's first `size`
+// bytes. ModelFormat "incomplete" until the header has arrived.
+Result<PrefixLayout> readPrefixLayout(const uint8_t* data, std::size_t size) {
+  const Status incomplete =
+      formatError("incomplete: " + std::to_string(size) + " bytes do not hold the header yet");
+  if (data == nullptr || size < io::kEnvelopeBytes + 4) return incomplete;
+  uint32_t version = 0, headerBytes = 0;
+  std::memcpy(&version, data + 8, 4);
+  if (version == kLegacyVersion)
+    return formatError("only files of version " + std::to_string(kShapeModelVersion) +
+                       " load in part");
+  BODYFIT_RETURN_IF_ERROR(io::openContainer(data, size, kFormat).status());
+  std::memcpy(&headerBytes, data + 12, 4);
+  const std::size_t headerEnd = align4(16 + static_cast<std::size_t>(headerBytes));
+  if (headerEnd + 4 > size) return incomplete;
+  uint32_t headerChecksum = 0;
+  std::memcpy(&headerChecksum, data + headerEnd, 4);
+  if (!checksumOk(data, headerEnd, headerChecksum))
+    return formatError("header checksum mismatch (corrupt bytes)");
+  PrefixLayout out;
+  out.layout.data = data + headerEnd + 4;
+  out.layout.dataBytes = size - headerEnd - 4;
+  bool truncated = false;
+  const std::string text(reinterpret_cast<const char*>(data + 16), headerBytes);
+  BODYFIT_RETURN_IF_ERROR(parseHeader(text, std::size_t{1} << 31, out.layout, truncated));
+  std::size_t dataEnd = 0;
+  for (const InArray& a : out.layout.arrays)
+    dataEnd = align4(static_cast<std::size_t>(a.offset + a.bytes));
+  out.fileBytes = headerEnd + 4 + dataEnd + 4;
+  return out;
+}
+
+// The joint Gaussian and regression of the leading k' weights and the M measurements: the
+// marginal of (W, P), so conditioning on measurements gives the full model's leading weights.
+void keepLeadingComponents(ShapeModel::Parts& p, Eigen::Index kept) {
+  const Eigen::Index k = p.variances.size(), m = p.jointMean.size() - k;
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index i = 0; i < kept; ++i) rows.push_back(i);
+  for (Eigen::Index i = 0; i < m; ++i) rows.push_back(k + i);
+  Eigen::VectorXd jointMean(kept + m);
+  Eigen::MatrixXd jointCovariance(kept + m, kept + m);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    jointMean[static_cast<Eigen::Index>(i)] = p.jointMean[rows[i]];
+    for (std::size_t j = 0; j < rows.size(); ++j)
+      jointCovariance(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+          p.jointCovariance(rows[i], rows[j]);
+  }
+  p.jointMean = jointMean;
+  p.jointCovariance = jointCovariance;
+  p.variances = p.variances.head(kept).eval();
+  p.explainedVariance = p.explainedVariance.head(kept).eval();
+  p.regression = p.regression.topRows(kept).eval();
+}
+
+}  // namespace
+
+Result<ShapeModel::Prefix> ShapeModel::fromPrefix(const uint8_t* data, std::size_t size) {
+  BODYFIT_ASSIGN_OR_RETURN(PrefixLayout prefix, readPrefixLayout(data, size));
+  if (size >= prefix.fileBytes) {
+    BODYFIT_ASSIGN_OR_RETURN(ShapeModel full, fromBytes(data, prefix.fileBytes));
+    return Prefix{std::move(full), prefix.fileBytes};
+  }
+  const FileLayout& layout = prefix.layout;
+  const Header h(layout.header);
+  Dimensions d;
+  std::vector<std::string> names;
+  Parts p;
+  BODYFIT_RETURN_IF_ERROR(readHeaderFields(h, d, names, p));
+  BODYFIT_ASSIGN_OR_RETURN(const InArray* basis, checkArrays(layout.arrays, d));
+  if (storageOf(*basis).value() != BasisStorage::kPacked)
+    return formatError("only packed files load in part");
+  BODYFIT_RETURN_IF_ERROR(readPacking(h, p));
+  BODYFIT_ASSIGN_OR_RETURN(const ordered_json* definitions, definitionsFor(h, d.v));
+  for (const InArray& a : layout.arrays)
+    if (&a != basis && a.offset + a.bytes > layout.dataBytes)
+      return formatError("incomplete: " + std::to_string(size) + " of " +
+                         std::to_string(prefix.fileBytes) + " bytes, array '" + a.name +
+                         "' not yet in");
+  // The basis's complete chunks (each checked by its own checksum as it is decoded).
+  InArray part = *basis;
+  part.unchecked = true;
+  part.chunks.clear();
+  part.bytes = 0;
+  uint64_t components = 0;
+  for (const Chunk& c : basis->chunks) {
+    if (basis->offset + part.bytes + c.bytes > layout.dataBytes) break;
+    part.chunks.push_back(c);
+    part.bytes += c.bytes;
+    components += c.components;
+  }
+  if (components == 0)
+    return formatError("incomplete: " + std::to_string(size) + " of " +
+                       std::to_string(prefix.fileBytes) + " bytes, not yet a component");
+  part.shape[0] = components;
+  FileLayout partial = layout;
+  for (InArray& a : partial.arrays)
+    if (a.name == "basis") a = part;
+  ShapeModel model;
+  BODYFIT_RETURN_IF_ERROR(readArrays(partial, part, d, p, model.basisScale_));
+  BODYFIT_RETURN_IF_ERROR(readDefinitions(*definitions, names, p));
+  keepLeadingComponents(p, static_cast<Eigen::Index>(components));
+  model.basisScale_.resize(static_cast<std::size_t>(components));
+  model.parts_ = std::move(p);
+  if (std::string why = inconsistency(model.parts_); !why.empty()) return formatError(why);
+  return Prefix{std::move(model), prefix.fileBytes};
 }
 
 }  // namespace bodyfit

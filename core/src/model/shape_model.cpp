@@ -15,6 +15,8 @@ using ordered_json = nlohmann::ordered_json;
 
 // int16 levels per sign: symmetric, so −max and +max quantise alike.
 constexpr double kQuantLevels = 32767.0;
+// The packed mean is int32 steps of kPackedMeanStepMm: far inside that range (a body is ~2 m).
+constexpr double kMaxPackedMeanMm = 1e6;
 
 bool allFinite(const Eigen::MatrixXd& m) { return m.allFinite(); }
 
@@ -90,29 +92,55 @@ Result<ShapeModel> ShapeModel::fromParts(Parts parts) {
   if (std::string why = inconsistency(parts); !why.empty())
     return Status(ErrorCode::kInvalidArgument, "shape model: " + why);
 
+  if (parts.basisStorage == BasisStorage::kPacked) {
+    if (!(std::isfinite(parts.packedStepMm) && parts.packedStepMm > 0))
+      return Status(ErrorCode::kInvalidArgument,
+                    "shape model: the packed basis step must be a positive number of mm");
+    if (parts.mean.cwiseAbs().maxCoeff() >= kMaxPackedMeanMm)
+      return Status(ErrorCode::kInvalidArgument,
+                    "shape model: a mean coordinate beyond the packed range of ±" +
+                        std::to_string(kMaxPackedMeanMm) + " mm");
+  }
+
   ShapeModel model;
   model.parts_ = std::move(parts);
   Parts& p = model.parts_;
   // Hold exactly what the file holds, so a trained model and its loaded file agree to the bit.
-  p.mean = p.mean.cast<float>().cast<double>();
-  if (p.basisStorage == BasisStorage::kInt16) {
-    const Eigen::Index rows = p.basis.rows(), k = p.basis.cols();
-    std::vector<int16_t> quantised(static_cast<std::size_t>(rows * k));
-    model.basisScale_.resize(static_cast<std::size_t>(k));
-    for (Eigen::Index c = 0; c < k; ++c) {
-      const float scale = static_cast<float>(p.basis.col(c).cwiseAbs().maxCoeff() / kQuantLevels);
-      model.basisScale_[c] = scale;
-      for (Eigen::Index r = 0; r < rows; ++r) {
-        const double q = std::clamp(std::round(p.basis(r, c) / static_cast<double>(scale)),
-                                    -kQuantLevels, kQuantLevels);
-        quantised[static_cast<std::size_t>(c * rows + r)] = static_cast<int16_t>(q);
-      }
-    }
-    model.dequantiseBasis(reinterpret_cast<const uint8_t*>(quantised.data()));
-  } else {
+  if (p.basisStorage == BasisStorage::kPacked)
+    p.mean = (p.mean / kPackedMeanStepMm).array().round() * kPackedMeanStepMm;
+  else
+    p.mean = p.mean.cast<float>().cast<double>();
+  if (p.basisStorage == BasisStorage::kFloat32) {
     p.basis = p.basis.cast<float>().cast<double>();
+    return model;
   }
+  const Eigen::Index rows = p.basis.rows(), k = p.basis.cols();
+  std::vector<int16_t> quantised(static_cast<std::size_t>(rows * k));
+  model.basisScale_.resize(static_cast<std::size_t>(k));
+  for (Eigen::Index c = 0; c < k; ++c) {
+    // int16: the column's own range over 32767 levels. Packed: the step that moves a vertex
+    // coordinate by packedStepMm at one SD of the weight (unless the range needs a coarser one).
+    const double fullRange = p.basis.col(c).cwiseAbs().maxCoeff() / kQuantLevels;
+    double scale = fullRange;
+    if (p.basisStorage == BasisStorage::kPacked && p.variances[c] > 0)
+      scale = std::max(fullRange, p.packedStepMm / std::sqrt(p.variances[c]));
+    model.basisScale_[c] = static_cast<float>(scale);
+    // Rounded to float32 first: the stored scale is what dequantises.
+    const double stored = static_cast<double>(model.basisScale_[c]);
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const double q = std::clamp(std::round(p.basis(r, c) / stored), -kQuantLevels, kQuantLevels);
+      quantised[static_cast<std::size_t>(c * rows + r)] = static_cast<int16_t>(q);
+    }
+  }
+  model.dequantiseBasis(reinterpret_cast<const uint8_t*>(quantised.data()));
   return model;
+}
+
+Result<ShapeModel> ShapeModel::withBasisStorage(BasisStorage storage, double packedStepMm) const {
+  Parts p = parts_;
+  p.basisStorage = storage;
+  p.packedStepMm = packedStepMm;
+  return fromParts(std::move(p));
 }
 
 void ShapeModel::dequantiseBasis(const uint8_t* int16Values) {

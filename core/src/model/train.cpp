@@ -17,6 +17,10 @@
 namespace bodyfit {
 namespace {
 
+const char* storageName(BasisStorage s) {
+  return s == BasisStorage::kPacked ? "packed" : s == BasisStorage::kInt16 ? "int16" : "float32";
+}
+
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using ordered_json = nlohmann::ordered_json;
@@ -408,11 +412,12 @@ Result<ShapeModel> selectComponents(Training& t) {
   t.k = chooseComponents(t);
   report.components = t.k;
   t.storage = t.options.basisStorage;
-  if (t.storage == BasisStorage::kInt16) {
+  if (t.storage != BasisStorage::kFloat32) {
     report.quantisationMaxErrorMm = quantisationError(t, basisStored);
     if (report.quantisationMaxErrorMm > kMaxQuantisationErrorMm) t.storage = BasisStorage::kFloat32;
   }
-  report.quantised = t.storage == BasisStorage::kInt16;
+  report.quantised = t.storage != BasisStorage::kFloat32;
+  report.basisStorage = t.storage;
   return storedModel(t, t.storage, t.k);
 }
 
@@ -487,7 +492,7 @@ ordered_json trainingInfo(const Training& t) {
       {"ridge_grid", grid},
       {"ridge_lambda", t.lambda},
       {"cv_folds", t.folds},
-      {"basis_storage", report.quantised ? "int16" : "float32"},
+      {"basis_storage", storageName(report.basisStorage)},
       {"quantisation_max_error_mm", report.quantisationMaxErrorMm},
       {"held_out_reconstruction_mean_mm",
        t.nTest ? report.heldOutReconstruction[static_cast<std::size_t>(t.k - 1)].meanMm : 0.0},
@@ -590,7 +595,7 @@ std::string TrainingReport::toJson() const {
   ordered_json subsets = ordered_json::array();
   for (const RegressionError& e : heldOutSubsets) subsets.push_back(regressionJson(e));
   j["held_out_subsets"] = subsets;
-  j["basis"] = {{"storage", quantised ? "int16" : "float32"},
+  j["basis"] = {{"storage", storageName(basisStorage)},
                 {"quantisation_max_error_mm", quantisationMaxErrorMm}};
   j["seconds"] = {{"measure", secondsMeasure},
                   {"pca", secondsPca},
