@@ -9,6 +9,7 @@
 #include "bodyfit/vertex_codec.h"
 
 // 0 on success; 1 when the decoder rejects the bytes; 2 when no decoder was installed.
+// clang-format off (the body is JavaScript)
 EM_JS(int, bodyfit_js_decode_vertex_buffer,
       (uint8_t * dst, size_t count, size_t stride, const uint8_t* src, size_t srcBytes), {
         const decode = Module["meshoptDecodeVertexBuffer"];
@@ -22,6 +23,7 @@ EM_JS(int, bodyfit_js_decode_vertex_buffer,
           return 1;
         }
       });
+// clang-format on
 
 namespace bodyfit::codec {
 
