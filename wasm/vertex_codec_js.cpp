@@ -9,11 +9,12 @@
 #include "bodyfit/vertex_codec.h"
 
 // 0 on success; 1 when the decoder rejects the bytes; 2 when no decoder was installed.
-// clang-format off (the body is JavaScript)
+// The body is JavaScript.
+// clang-format off
 EM_JS(int, bodyfit_js_decode_vertex_buffer,
       (uint8_t * dst, size_t count, size_t stride, const uint8_t* src, size_t srcBytes), {
         const decode = Module["meshoptDecodeVertexBuffer"];
-        if (typeof decode != = "function") return 2;
+        if (typeof decode != "function") return 2;
         try {
           const target = new Uint8Array(count * stride);
           decode(target, count, stride, HEAPU8.subarray(src, src + srcBytes));  // it copies
