@@ -71,6 +71,25 @@ export function createWorkerHandler(post) {
     return { model: bodyfit.loadModelBytes(bytes), bytes };
   }
 
+  // A model's first full estimate builds stage 2's factored prior (~0.3 s in wasm). A page shows
+  // the linear body first and asks for the full one next: so after a model's first linear
+  // estimate the worker runs the full one at once, while the page draws the linear body, and
+  // answers the page's request with it if the request is the same. Once per model.
+  const ranAhead = new WeakSet();
+  const fullAhead = new WeakMap(); // model → {key, result}
+  const estimateKey = (request, stages) =>
+    JSON.stringify([request.measurements, { ...request.options, stages }]);
+
+  function runFullAhead(model, request) {
+    ranAhead.add(model);
+    const key = estimateKey(request, "full");
+    const options = { ...request.options, stages: "full" };
+    enqueue(() => {
+      if (model.disposed) return;
+      fullAhead.set(model, { key, result: model.estimate(request.measurements, options) });
+    }).catch(() => {}); // the page's own request reports any error
+  }
+
   /** The download of a URL: the preloaded one if there is one, else started now. */
   function downloadOf(url) {
     const download = preloaded.get(url) ?? startDownload(url);
@@ -190,8 +209,19 @@ export function createWorkerHandler(post) {
         case "estimate": {
           const model = models.get(request.modelId);
           if (!model) throw new Error(`no model ${request.modelId} in this worker`);
+          const ahead = fullAhead.get(model);
+          fullAhead.delete(model);
+          if (
+            ahead &&
+            ahead.key === estimateKey(request, "full") &&
+            request.options?.stages === "full"
+          )
+            return post({ type: "result", id, result: ahead.result }, transfers(ahead.result));
           const result = model.estimate(request.measurements, request.options);
-          return post({ type: "result", id, result }, transfers(result));
+          post({ type: "result", id, result }, transfers(result));
+          if (request.options?.stages === "linear" && !ranAhead.has(model))
+            runFullAhead(model, request);
+          return;
         }
         case "loadSizing":
         case "modelSizing": {
