@@ -12,12 +12,8 @@ add_library(bodyfit_core STATIC
   src/measure/measurement_set.cpp
   src/measure/measure.cpp
   src/measure/explain.cpp
-  src/body/body_basis.cpp
-  src/body/macro_weights.cpp
-  src/body/body_jacobian.cpp
   src/model/shape_model.cpp
   src/model/model_file.cpp
-  src/model/train.cpp
   src/model/conditional.cpp
   src/fit/refine.cpp
   src/fit/refine_lbfgs.cpp
@@ -29,3 +25,18 @@ add_library(bodyfit_core STATIC
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_core PRIVATE -Wall -Wextra -Wpedantic)
+
+# Build-only code (never in the browser module): the MakeHuman slider basis, its derivatives and
+# the trainer, which the tools and the tests use to build the models. Its headers are not public
+# headers of the runtime: they live in offline/include, which the wasm build never sees.
+if(NOT EMSCRIPTEN)
+  add_library(bodyfit_offline STATIC
+    offline/src/body_basis.cpp
+    offline/src/macro_weights.cpp
+    offline/src/body_jacobian.cpp
+    offline/src/train.cpp
+  )
+  target_include_directories(bodyfit_offline PUBLIC offline/include PRIVATE src)
+  target_link_libraries(bodyfit_offline PUBLIC bodyfit_core)
+  target_compile_options(bodyfit_offline PRIVATE -Wall -Wextra -Wpedantic)
+endif()

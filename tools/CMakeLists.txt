@@ -20,7 +20,7 @@ add_library(bodyfit_tools STATIC
   cli/cmd_eval.cpp
 )
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(bodyfit_tools PUBLIC bodyfit_core nlohmann_json::nlohmann_json)
+target_link_libraries(bodyfit_tools PUBLIC bodyfit_offline nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_tools PRIVATE -Wall -Wextra)
 target_compile_definitions(bodyfit_tools PRIVATE BODYFIT_VERSION="${PROJECT_VERSION}")
 

@@ -27,7 +27,8 @@ done
 command -v clang++ >/dev/null || { echo "clang++ not found: apt-get install -y clang" >&2; exit 2; }
 mkdir -p "$work/obj" "$work/corpus" "$work/artifacts"
 
-includes=(-I"$repo/core/include" -I"$repo/core/src" -I"$repo/tests" -isystem /usr/include/eigen3)
+includes=(-I"$repo/core/include" -I"$repo/core/offline/include" -I"$repo/core/src" -I"$repo/tests"
+          -isystem /usr/include/eigen3)
 # The loader and what it calls: everything fromBytes / toBytes / reconstruct reach.
 loader=(status.cpp geometry/mesh.cpp geometry/mesh_codec.cpp measure/measurement_set.cpp
         model/shape_model.cpp model/model_file.cpp)
@@ -46,7 +47,7 @@ if (( seeds )); then
   objs=()
   # Training and what it calls (not the body basis: the seeds are prisms, not bodies).
   for src in "$repo"/core/src/status.cpp "$repo"/core/src/{geometry,measure,model}/*.cpp \
-             "$repo/tests/core/test_meshes.cpp"; do
+             "$repo/core/offline/src/train.cpp" "$repo/tests/core/test_meshes.cpp"; do
     out="$work/obj/seed_$(echo "${src#$repo/}" | tr / _).o"
     compile "$out" "$src" -std=c++17 -O2
     objs+=("$out")
