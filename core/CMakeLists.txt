@@ -10,11 +10,13 @@ add_library(bodyfit_core STATIC
   src/geometry/surface_path.cpp
   src/geometry/self_intersection.cpp
   src/measure/measurement_set.cpp
+  src/measure/girth.cpp
   src/measure/measure.cpp
-  src/measure/explain.cpp
+  src/measure/contact_exempt.cpp
   src/model/shape_model.cpp
   src/model/model_file.cpp
   src/model/conditional.cpp
+  src/model/explain.cpp
   src/fit/refine.cpp
   src/fit/refine_lbfgs.cpp
   src/fit/refine_girth.cpp

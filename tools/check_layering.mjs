@@ -1,5 +1,7 @@
 // Checks the layering rules of DESIGN.md that the compiler cannot: the core does no I/O and knows
-// nothing of emscripten or the tools; the bindings include only public core headers; the web app
+// nothing of emscripten or the tools; inside the core, geometry knows no body anatomy and the
+// measurement layer nothing of models, fitting or the build-only code, and the runtime nothing of
+// the build-only code (core/offline); the bindings include only public core headers; the web app
 // uses the wasm package by its public entry only. Prints each violation; exits 1 if any.
 import { readFileSync, readdirSync, statSync } from "node:fs";
 import { join, relative } from "node:path";
@@ -17,7 +19,45 @@ function files(dir, pattern) {
   return out;
 }
 
+// The public headers of each core layer (core/include/bodyfit/), and the build-only ones
+// (core/offline/include/bodyfit/).
+const geometryHeaders = ["halfedge", "mesh", "mesh_codec", "self_intersection", "shortest_path"];
+const measureHeaders = ["measure"];
+const offlineHeaders = ["body_basis", "body_jacobian", "train"];
+const publicHeaders = (names) => names.map((n) => `core/include/bodyfit/${n}.h`);
+const includeOf = (names) => `"bodyfit/(?:${names.join("|")})\\.h"`;
+const allCoreHeaders = readdirSync(join(root, "core/include/bodyfit")).map((n) => n.slice(0, -2));
+
 const rules = [
+  {
+    where: [...files("core/src/geometry", /\.(h|cpp)$/), ...publicHeaders(geometryHeaders)],
+    forbid: new RegExp(
+      `#include\\s*(?!${includeOf(geometryHeaders)}|"bodyfit/status\\.h"|"(?:geometry|io)/)"` +
+        `|\\b(?:Landmark|MeasurementSet|MeasurementDefinition|landmarkPoint)\\b`,
+    ),
+    why: "geometry includes only geometry (and status, io) headers and knows no body anatomy",
+  },
+  {
+    where: [...files("core/src/measure", /\.(h|cpp)$/), ...publicHeaders(measureHeaders)],
+    forbid: new RegExp(
+      `#include\\s*"(?:bodyfit/(?:${allCoreHeaders
+        .filter(
+          (n) => !geometryHeaders.includes(n) && !measureHeaders.includes(n) && n !== "status",
+        )
+        .concat(offlineHeaders)
+        .join("|")})\\.h|(?:fit|model)/)`,
+    ),
+    why: "the measurement layer includes neither the model, fit nor build-only layers",
+  },
+  {
+    where: [
+      ...files("core/src", /\.(h|cpp)$/),
+      ...files("core/include", /\.h$/),
+      "wasm/bindings.cpp",
+    ],
+    forbid: new RegExp(`#include\\s*${includeOf(offlineHeaders)}`),
+    why: "the runtime (core/src, core/include, the bindings) includes no build-only header",
+  },
   {
     where: files("core", /\.(h|cpp)$/),
     forbid:

@@ -138,11 +138,7 @@ class Builder {
     else
       set_.landmarks.push_back({name, {p.a, p.b}, {1 - p.t, p.t}, how});
   }
-  const Landmark* find(const std::string& name) const {
-    for (const Landmark& l : set_.landmarks)
-      if (l.name == name) return &l;
-    return nullptr;
-  }
+  const Landmark* find(const std::string& name) const { return set_.findLandmark(name); }
   MeasurementSet& set() { return set_; }
 
  private:

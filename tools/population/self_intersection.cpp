@@ -55,17 +55,14 @@ Result<SelfIntersectionChecker> SelfIntersectionChecker::create(const Mesh& temp
     if (std::abs(p[v].x()) < 1e-3) crotchY = std::min(crotchY, p[v].y());
   if (!std::isfinite(crotchY))
     return Status(ErrorCode::kInvalidArgument, "self-intersection: no midline vertices");
-  // The head, feet and hands are left out (bodyfit/self_intersection.h says why).
+  // The head, feet and hands are left out (contactExemptVertices in bodyfit/measure.h says why).
   BODYFIT_ASSIGN_OR_RETURN(const std::vector<bool> ignored,
                            contactExemptVertices(templateMesh, set));
   // The natal cleft: within 40 mm of the midline on the template, behind the crotch, from 30 mm
   // below it up to the back waist. The buttocks touch there; the mesh shows contact as a shallow
   // fold.
-  const Landmark *crotch = nullptr, *backWaist = nullptr;
-  for (const Landmark& l : set.landmarks) {
-    if (l.name == "crotch") crotch = &l;
-    if (l.name == "back_waist") backWaist = &l;
-  }
+  const Landmark* crotch = set.findLandmark("crotch");
+  const Landmark* backWaist = set.findLandmark("back_waist");
   if (crotch == nullptr || backWaist == nullptr)
     return Status(ErrorCode::kInvalidArgument,
                   "self-intersection: the measurement set lacks crotch / back_waist");

@@ -90,12 +90,25 @@ struct MeasurementSet {
   std::vector<uint32_t> armVertices;  // sorted; vertices whose dominant skin bone is an arm bone
   std::string provenance;
 
+  // Index of the landmark / measurement called `name`, or −1; the landmark, or nullptr.
+  int landmarkIndex(const std::string& name) const;
+  const Landmark* findLandmark(const std::string& name) const;
+  int measurementIndex(const std::string& name) const;
+
   // Parses and checks the JSON form (data/measurements.json). ModelFormat naming what is wrong:
   // unknown kinds, landmark names that do not exist, vertex ids out of range, weights that do not
   // sum to 1, empty paths, duplicate measurement names.
   static Result<MeasurementSet> fromJson(const std::string& text);
   std::string toJson() const;
 };
+
+// The vertices where a body's self-contact is not body shape, so intersection checks leave them
+// out: MakeHuman's own creases fold and touch there on the default body already (toes: 40
+// triangle pairs; nostrils and eyes: 10; ears and eyelids flip under the default macros). Head =
+// above neck_front, feet = below ankle_narrow_l, hands = arm vertices below stylion_l, on the
+// template. InvalidArgument when the set lacks those landmarks or an arm vertex is out of range.
+Result<std::vector<bool>> contactExemptVertices(const Mesh& templateMesh,
+                                                const MeasurementSet& set);
 
 // ∂value/∂p_v for the few vertices a measurement depends on (duplicates summed).
 struct SparseGradient {

@@ -10,9 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "bodyfit/measure.h"
 #include "bodyfit/mesh.h"
-#include "bodyfit/status.h"
 
 namespace bodyfit {
 
@@ -29,14 +27,6 @@ std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairs(
 // faster when they are a small part of it (the body without its dense head, hands and feet).
 std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairsAmong(
     const Mesh& mesh, const std::vector<uint32_t>& triangles);
-
-// The vertices where a body's self-contact is not body shape, so intersection checks leave them
-// out: MakeHuman's own creases fold and touch there on the default body already (toes: 40
-// triangle pairs; nostrils and eyes: 10; ears and eyelids flip under the default macros). Head =
-// above neck_front, feet = below ankle_narrow_l, hands = arm vertices below stylion_l, on the
-// template. InvalidArgument when the set lacks those landmarks or an arm vertex is out of range.
-Result<std::vector<bool>> contactExemptVertices(const Mesh& templateMesh,
-                                                const MeasurementSet& set);
 
 // One flag per triangle: all three of its vertices are flagged.
 std::vector<bool> trianglesWithAllVertices(const Mesh& mesh, const std::vector<bool>& vertices);

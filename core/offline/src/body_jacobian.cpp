@@ -5,11 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <string>
-#include <unordered_map>
 
-#include "geometry/plane_cut.h"
+#include "measure/girth.h"
 
 namespace bodyfit {
 namespace {
@@ -447,52 +445,7 @@ Result<MeasurementJacobian> BodyJacobian::measurementJacobian(const Measurer& me
   return out;
 }
 
-namespace {
-
-// Accumulates (vertex, ∂/∂p_v) pairs and merges duplicates.
-struct GradientSum {
-  std::vector<std::pair<uint32_t, Eigen::Vector3d>> entries;
-  void add(uint32_t v, const Eigen::Vector3d& d) { entries.emplace_back(v, d); }
-  void addLandmark(const Landmark& l, const Eigen::Vector3d& d) {
-    for (std::size_t k = 0; k < l.vertices.size(); ++k) add(l.vertices[k], l.weights[k] * d);
-  }
-  SparseGradient finish() {
-    std::sort(entries.begin(), entries.end(),
-              [](const auto& x, const auto& y) { return x.first < y.first; });
-    SparseGradient g;
-    for (const auto& [v, d] : entries) {
-      if (!g.vertices.empty() && g.vertices.back() == v) {
-        g.d.back() += d;
-      } else {
-        g.vertices.push_back(v);
-        g.d.push_back(d);
-      }
-    }
-    return g;
-  }
-};
-
-struct PositionHash {
-  std::size_t operator()(const Eigen::Vector3d& p) const {
-    uint64_t h = 1469598103934665603ull;
-    for (int c = 0; c < 3; ++c) {
-      uint64_t bits = 0;
-      const double v = p[c] == 0 ? 0.0 : p[c];  // +0 and −0 alike
-      std::memcpy(&bits, &v, sizeof bits);
-      h = (h ^ bits) * 1099511628211ull;
-    }
-    return static_cast<std::size_t>(h);
-  }
-};
-
-}  // namespace
-
-// Girth L = Σ |q_i − q_{i+1}| over the hull points q = (1 − t) p_a + t p_b, t = n·(o − p_a) /
-// n·(p_b − p_a). With g_i = ∂L/∂q_i, e = p_b − p_a, D = n·e, s = g_i·e:
-//   ∂L/∂p_a = (1 − t) g_i − s (1 − t)/D n,  ∂L/∂p_b = t g_i − s t/D n,
-//   ∂L/∂o = s/D n,  ∂L/∂n = s/D (o − q_i),
-// then o = origin landmark + offset·n and n from its landmarks (vertical: constant; axis:
-// (to − from)/|to − from|; through: ±(x̂ × (through − origin))/|…|).
+// The girth module's moving-cut gradient (measure/girth.h), for the hull the measurer reported.
 Result<SparseGradient> BodyJacobian::movingCutGradient(const Measurer& measurer, const Mesh& body,
                                                        int index,
                                                        const MeasurementResult& result) const {
@@ -501,83 +454,18 @@ Result<SparseGradient> BodyJacobian::movingCutGradient(const Measurer& measurer,
       set.measurements[index].kind != MeasurementKind::kGirth)
     return Status(ErrorCode::kInvalidArgument, "movingCutGradient needs the index of a girth");
   const MeasurementDefinition& m = set.measurements[index];
-  auto landmark = [&](const std::string& name) -> const Landmark* {
-    for (const Landmark& l : set.landmarks)
-      if (l.name == name) return &l;
-    return nullptr;
-  };
-  const std::vector<Eigen::Vector3d>& hull = result.explain.points;
+  const girth::Landmarks landmarks = girth::resolve(set, m);
+  if (result.explain.points.size() < 3 || !girth::complete(m, landmarks))
+    return Status(ErrorCode::kInvalidArgument,
+                  "girth '" + m.name + "': no hull or landmarks (measure with explain)");
+  Result<std::vector<geometry::CutPoint>> hull = girth::hullOf(topology_, body, result.explain);
+  if (!hull.isOk())
+    return Status(ErrorCode::kInvalidArgument,
+                  "girth '" + m.name + "': " + hull.status().message());
   geometry::Plane plane;
   plane.origin = result.explain.planeOrigin;
   plane.normal = result.explain.planeNormal;
-  const Landmark* origin = landmark(m.plane.origin);
-  if (hull.size() < 3 || origin == nullptr)
-    return Status(ErrorCode::kInvalidArgument,
-                  "girth '" + m.name + "': no hull or origin landmark (measure with explain)");
-  // The hull points are cut points of this plane: find their edges and t.
-  std::unordered_map<Eigen::Vector3d, geometry::CutPoint, PositionHash> cut;
-  for (const geometry::CutLoop& loop : geometry::cutLoops(topology_, body, plane))
-    for (const geometry::CutPoint& p : loop.points) cut.emplace(p.position, p);
-  const Eigen::Vector3d& n = plane.normal;
-  const Eigen::Vector3d& o = plane.origin;
-  GradientSum g;
-  Eigen::Vector3d dO = Eigen::Vector3d::Zero(), dN = Eigen::Vector3d::Zero();
-  const std::size_t count = hull.size();
-  for (std::size_t i = 0; i < count; ++i) {
-    auto it = cut.find(hull[i]);
-    if (it == cut.end())
-      return Status(ErrorCode::kInvalidArgument,
-                    "girth '" + m.name + "': a hull point is not on the cut");
-    const geometry::CutPoint& p = it->second;
-    Eigen::Vector3d gi = Eigen::Vector3d::Zero();
-    for (const std::size_t j : {(i + count - 1) % count, (i + 1) % count}) {
-      const Eigen::Vector3d e = hull[i] - hull[j];
-      const double len = e.norm();
-      if (len > 0) gi += e / len;
-    }
-    const Eigen::Vector3d e = body.vertex(p.b) - body.vertex(p.a);
-    const double D = n.dot(e);
-    if (std::abs(D) < 1e-12) {  // edge in the plane: t is undefined, keep the frozen part
-      g.add(p.a, (1 - p.t) * gi);
-      g.add(p.b, p.t * gi);
-      continue;
-    }
-    const double s = gi.dot(e);
-    g.add(p.a, (1 - p.t) * gi - s * (1 - p.t) / D * n);
-    g.add(p.b, p.t * gi - s * p.t / D * n);
-    dO += s / D * n;
-    dN += s / D * (o - hull[i]);
-  }
-  // o = origin landmark + offset · n.
-  g.addLandmark(*origin, dO);
-  dN += m.plane.offsetMm * dO;
-  switch (m.plane.normal) {
-    case GirthPlane::Normal::kVertical:
-      break;
-    case GirthPlane::Normal::kAxis: {
-      const Landmark* from = landmark(m.plane.axisFrom);
-      const Landmark* to = landmark(m.plane.axisTo);
-      if (!from || !to) return Status(ErrorCode::kInvalidArgument, m.name + ": axis landmarks");
-      const Eigen::Vector3d d = landmarkPoint(*to, body) - landmarkPoint(*from, body);
-      const Eigen::Vector3d dd = (dN - n * n.dot(dN)) / d.norm();
-      g.addLandmark(*to, dd);
-      g.addLandmark(*from, -dd);
-      break;
-    }
-    case GirthPlane::Normal::kThrough: {
-      const Landmark* through = landmark(m.plane.through);
-      if (!through) return Status(ErrorCode::kInvalidArgument, m.name + ": through landmark");
-      const Eigen::Vector3d along = landmarkPoint(*through, body) - landmarkPoint(*origin, body);
-      const Eigen::Vector3d c = Eigen::Vector3d::UnitX().cross(along);
-      const double sigma = c.y() < 0 ? -1.0 : 1.0;  // n = σ c / |c|
-      const Eigen::Vector3d dc = sigma * (dN - n * n.dot(dN)) / c.norm();
-      const Eigen::Vector3d dAlong = dc.cross(Eigen::Vector3d::UnitX());
-      g.addLandmark(*through, dAlong);
-      g.addLandmark(*origin, -dAlong);
-      break;
-    }
-  }
-  return g.finish();
+  return girth::movingCutGradient(set, m, landmarks, body, plane, hull.value(), girth::Part::kAll);
 }
 
 }  // namespace bodyfit

@@ -29,7 +29,7 @@ struct UntangleReport {
 class Untangler {
  public:
   // `exemptTriangles`: one flag per triangle of the template, left out of the test (see
-  // contactExemptVertices in bodyfit/self_intersection.h).
+  // contactExemptVertices in bodyfit/measure.h).
   Untangler(const Mesh& templateMesh, std::vector<bool> exemptTriangles);
 
   // Pushes the intersecting sheets of `body` (the template's topology) apart in place. Each

@@ -154,38 +154,6 @@ std::vector<std::pair<uint32_t, uint32_t>> intersectingTrianglePairsAmong(
   return pairsAmong(mesh, triangles, nullptr);
 }
 
-Result<std::vector<bool>> contactExemptVertices(const Mesh& templateMesh,
-                                                const MeasurementSet& set) {
-  const std::size_t n = templateMesh.vertexCount();
-  std::vector<bool> arm(n, false);
-  for (uint32_t v : set.armVertices) {
-    if (v >= n)
-      return Status(ErrorCode::kInvalidArgument,
-                    "self-intersection: arm vertex " + std::to_string(v) + " out of range");
-    arm[v] = true;
-  }
-  auto landmarkY = [&](const char* name, double& y) {
-    for (const Landmark& l : set.landmarks)
-      if (l.name == name) {
-        y = landmarkPoint(l, templateMesh).y();
-        return true;
-      }
-    return false;
-  };
-  double headY = 0, footY = 0, handY = 0;
-  if (!landmarkY("neck_front", headY) || !landmarkY("ankle_narrow_l", footY) ||
-      !landmarkY("stylion_l", handY))
-    return Status(ErrorCode::kInvalidArgument,
-                  "self-intersection: the measurement set lacks neck_front / ankle_narrow_l / "
-                  "stylion_l");
-  std::vector<bool> exempt(n, false);
-  for (std::size_t v = 0; v < n; ++v) {
-    const double y = templateMesh.vertex(v).y();
-    exempt[v] = y > headY || y < footY || (arm[v] && y < handY);
-  }
-  return exempt;
-}
-
 std::vector<bool> trianglesWithAllVertices(const Mesh& mesh, const std::vector<bool>& vertices) {
   std::vector<bool> out(mesh.triangleCount(), false);
   for (std::size_t f = 0; f < out.size(); ++f)

@@ -239,6 +239,23 @@ const char* measurementKindName(MeasurementKind kind) {
   return "unknown";
 }
 
+int MeasurementSet::landmarkIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < landmarks.size(); ++i)
+    if (landmarks[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+const Landmark* MeasurementSet::findLandmark(const std::string& name) const {
+  const int i = landmarkIndex(name);
+  return i < 0 ? nullptr : &landmarks[static_cast<std::size_t>(i)];
+}
+
+int MeasurementSet::measurementIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < measurements.size(); ++i)
+    if (measurements[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
 Result<MeasurementSet> MeasurementSet::fromJson(const std::string& text) {
   const json doc = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded() || !doc.is_object()) return bad("not a JSON object");

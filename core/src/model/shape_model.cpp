@@ -151,10 +151,7 @@ std::vector<std::string> ShapeModel::measurementNames() const {
 }
 
 int ShapeModel::measurementIndex(const std::string& name) const {
-  const auto& defs = parts_.definitions.measurements;
-  for (std::size_t i = 0; i < defs.size(); ++i)
-    if (defs[i].name == name) return static_cast<int>(i);
-  return -1;
+  return parts_.definitions.measurementIndex(name);
 }
 
 Mesh ShapeModel::meanMesh() const {
