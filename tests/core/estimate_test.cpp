@@ -286,7 +286,8 @@ TEST(Estimate, ExtremeButPossibleRequestsGiveAPlausibleBodyAndNameWhatIsUnmet) {
       // own, smooth, and adding no self-intersections to the stage-1 body.
       for (const auto& [name, v] : est.achieved) {
         if (!request.count(name) && name != "stature" && name != "body_mass") continue;
-        const PlausibleRange r = plausibleRange(name).value();
+        const PlausibleRange r =
+            f.model.plausibleRange(static_cast<std::size_t>(f.model.measurementIndex(name)));
         EXPECT_GE(v, r.min) << what << ": " << name;
         EXPECT_LE(v, r.max) << what << ": " << name;
       }
@@ -338,16 +339,15 @@ TEST(Estimate, ImpossibleRequestsAreTypedErrorsNamingTheFieldAndRange) {
             << "'" << s << "' not in: " << e.status().message();
     }
   }
-  // Every catalogue measurement has a documented range, and unknown names have none.
-  for (const std::string& name : f.model.measurementNames()) {
-    auto r = plausibleRange(name);
-    ASSERT_TRUE(r.isOk()) << name;
-    EXPECT_LT(r.value().min, r.value().max);
-    EXPECT_GT(r.value().min, 0);
+  // Every catalogue measurement's definition states its range.
+  for (const MeasurementDefinition& d : f.model.definitions().measurements) {
+    ASSERT_TRUE(d.plausibleRange.has_value()) << d.name;
+    EXPECT_LT(d.plausibleRange->min, d.plausibleRange->max);
+    EXPECT_GT(d.plausibleRange->min, 0);
   }
-  EXPECT_EQ(plausibleRange("inseam").status().code(), ErrorCode::kInvalidArgument);
   // The limits themselves are accepted, just outside them is not.
-  const PlausibleRange r = plausibleRange("stature").value();
+  const PlausibleRange r =
+      f.model.plausibleRange(static_cast<std::size_t>(f.model.measurementIndex("stature")));
   EXPECT_TRUE(f.estimator.estimate({{"stature", r.max}}, {}).isOk());
   EXPECT_EQ(f.estimator.estimate({{"stature", r.max + 0.5}}).status().code(),
             ErrorCode::kMeasurementOutOfRange);

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "bodyfit/estimate.h"
 #include "bodyfit/mesh_codec.h"
 #include "bodyfit/train.h"
 #include "core/basis_fixture.h"
@@ -435,6 +436,52 @@ TEST(ModelTrain, PrismModelInvariants) {
             static_cast<std::size_t>(t.report.maxComponents));
   EXPECT_EQ(t.report.ridgeCv.size(), TrainOptions().ridgeGrid.size());
   EXPECT_FALSE(t.report.toJson().empty());
+}
+
+// A model trained on measurements no code knows by name ("girth", "height", "width", "mass" of
+// the prisms) estimates them: a measurement's plausible range comes from the model, the range its
+// definition states or else the population's mean ± kPlausibleRangeSd SD.
+TEST(ModelTrain, NewMeasurementsTakeTheirPlausibleRangeFromTheModel) {
+  const Mesh tmpl = testing::cylinder(100, 300, 6);
+  MeasurementSet set = prismDefinitions(tmpl);
+  set.measurements[1].plausibleRange = PlausibleRange{200, 400};  // "height" states its own
+  TrainOptions options;
+  options.maxComponents = 6;
+  options.testFraction = 0.2;
+  options.seed = 7;
+  auto trained = trainShapeModel(prismBodies(20, 3), tmpl, set, options);
+  ASSERT_TRUE(trained.isOk()) << trained.status().toString();
+  const ShapeModel& m = trained.value().model;
+  const auto k = static_cast<Eigen::Index>(m.components());
+  const int girth = m.measurementIndex("girth");
+  ASSERT_GE(girth, 0);
+  const double mean = m.jointMean()[k + girth];
+  const double sd = std::sqrt(m.jointCovariance()(k + girth, k + girth));
+  const PlausibleRange range = m.plausibleRange(static_cast<std::size_t>(girth));
+  EXPECT_DOUBLE_EQ(range.min, mean - kPlausibleRangeSd * sd);
+  EXPECT_DOUBLE_EQ(range.max, mean + kPlausibleRangeSd * sd);
+  EXPECT_EQ(m.plausibleRange(1).min, 200);
+  EXPECT_EQ(m.plausibleRange(1).max, 400);
+  // The stated range travels in the model file.
+  const std::vector<uint8_t> bytes = m.toBytes();
+  auto loaded = ShapeModel::fromBytes(bytes.data(), bytes.size());
+  ASSERT_TRUE(loaded.isOk()) << loaded.status().toString();
+  EXPECT_EQ(loaded.value().plausibleRange(1).max, 400);
+  EXPECT_EQ(loaded.value().plausibleRange(static_cast<std::size_t>(girth)).max, range.max);
+
+  auto estimator = Estimator::create(m);
+  ASSERT_TRUE(estimator.isOk()) << estimator.status().toString();
+  EstimateOptions linear;
+  linear.stages = EstimateStages::kLinear;
+  auto e = estimator.value().estimate({{"girth", mean + sd}, {"height", 310}}, linear);
+  ASSERT_TRUE(e.isOk()) << e.status().toString();
+  EXPECT_TRUE(std::isfinite(e.value().achieved.at("girth")));
+  for (const MeasurementValues& outside :
+       {MeasurementValues{{"girth", range.max + 1}}, MeasurementValues{{"height", 401}}}) {
+    auto refused = estimator.value().estimate(outside, linear);
+    ASSERT_FALSE(refused.isOk());
+    EXPECT_EQ(refused.status().code(), ErrorCode::kMeasurementOutOfRange);
+  }
 }
 
 // The expected conditional error against sampling: draw (W, P) from the model's joint Gaussian,

@@ -723,7 +723,7 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
     checker = std::make_unique<population::SelfIntersectionChecker>(std::move(c));
   }
   const std::vector<std::string> names = model.measurementNames();
-  // The given values of one case. A value outside its documented plausible range (estimate.h)
+  // The given values of one case. A value outside its plausible range (ShapeModel::plausibleRange)
   // would be refused; the population builder makes a few such bodies (upper_arm_circumference
   // of 84–148 mm where the arm presses on the chest), so such values are left out and counted.
   std::size_t outOfRange = 0;
@@ -734,8 +734,8 @@ Result<std::pair<ordered_json, std::string>> evaluateModel(const ModelInput& inp
       if (!std::isfinite(v[i]) ||
           !(subset.empty() || std::find(subset.begin(), subset.end(), names[i]) != subset.end()))
         continue;
-      auto range = plausibleRange(names[i]);
-      if (range.isOk() && (v[i] < range.value().min || v[i] > range.value().max)) {
+      const PlausibleRange range = model.plausibleRange(i);
+      if (v[i] < range.min || v[i] > range.max) {
         ++outOfRange;
         ++outOfRangeBy[names[i]];
         continue;

@@ -505,6 +505,45 @@ Result<MeasurementSet> findDefinitions(const BodyBasis& basis, const std::string
   mass.densityKgPerM3 = 1000;
   set.measurements.push_back(mass);
 
+  // The plausible range of each measurement, what an estimate accepts: ANSUR II's extremes over
+  // both sexes (data/ansur2_stats.json) widened to 0.7 × min and 1.35 × max (so a 2.10 m stature
+  // or a 1.60 m waist is accepted, a 3 m stature is not); upper_arm_circumference (not in ANSUR)
+  // from the MakeHuman population's range.
+  static const struct {
+    const char* name;
+    double min, max;
+  } kRanges[] = {
+      {"stature", 986, 2690},
+      {"cervicale_height", 829, 2346},
+      {"waist_height", 564, 1681},
+      {"crotch_height", 427, 1392},
+      {"knee_height", 242, 826},
+      {"shoulder_breadth", 198, 660},
+      {"hip_breadth", 185, 639},
+      {"upper_arm_length", 174, 531},
+      {"forearm_length", 118, 443},
+      {"arm_length", 287, 957},
+      {"back_waist_length", 242, 807},
+      {"crotch_length", 331, 1079},
+      {"head_circumference", 350, 857},
+      {"neck_circumference", 193, 694},
+      {"shoulder_circumference", 596, 1908},
+      {"chest_circumference", 487, 1983},
+      {"waist_circumference", 428, 1862},
+      {"hip_circumference", 516, 1810},
+      {"thigh_circumference", 288, 1175},
+      {"calf_circumference", 186, 706},
+      {"ankle_circumference", 109, 396},
+      {"upper_arm_circumference", 150, 600},
+      {"wrist_circumference", 87, 292},
+      {"body_mass", 25, 195},
+  };
+  for (const auto& r : kRanges) {
+    const int i = set.measurementIndex(r.name);
+    if (i >= 0)
+      set.measurements[static_cast<std::size_t>(i)].plausibleRange = PlausibleRange{r.min, r.max};
+  }
+
   set.provenance = "landmarks found by `bodyfit find-landmarks` on the MakeHuman template; " +
                    basis.provenance();
   return set;

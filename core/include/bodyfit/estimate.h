@@ -30,14 +30,6 @@ Result<EstimateStages> parseStages(const std::string& name);
 // Name → value, mm (body_mass in kg).
 using MeasurementValues = std::map<std::string, double>;
 
-// The documented plausible range of a measurement: ANSUR II's extremes over both sexes widened
-// to 0.7 × min and 1.35 × max (so a 2.10 m stature or a 1.60 m waist is accepted, a 3 m stature
-// is not). Values outside are MeasurementOutOfRange, never clamped.
-struct PlausibleRange {
-  double min = 0, max = 0;
-};
-Result<PlausibleRange> plausibleRange(const std::string& measurement);
-
 // Stage 1's solver on the PCA weights. Both minimise the same energy.
 //   kGaussNewton (default): Levenberg–Marquardt on the K weights with the measurement Jacobian
 //       Aᵀ∇m (the engine's gradients); each iteration one measurement with gradients and one

@@ -23,7 +23,7 @@ struct MeasurementInfo {
   double allowance = 0;       // ISO 20685-1, in `unit`
   double populationMean = 0;  // the training population's mean (the model's joint mean)
   double populationSd = 0;    // and standard deviation (√ of the joint covariance diagonal)
-  double min = 0, max = 0;    // plausibleRange() (estimate.h); 0, 0 when it has none
+  double min = 0, max = 0;    // ShapeModel::plausibleRange (model.h)
 };
 
 // One entry per measurement, in the model's order.

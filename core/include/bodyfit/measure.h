@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,11 @@ struct GirthPlane {
   double offsetMm = 0;
 };
 
+// The values an estimate accepts for a measurement (mm, kg for body_mass), inclusive.
+struct PlausibleRange {
+  double min = 0, max = 0;
+};
+
 struct MeasurementDefinition {
   std::string name;  // stable API name, e.g. "waist_circumference"
   MeasurementKind kind = MeasurementKind::kHeight;
@@ -81,6 +87,9 @@ struct MeasurementDefinition {
   Keep keep = Keep::kAll;
   // volume
   double densityKgPerM3 = 1000;
+  // The plausible range the definitions state (JSON "plausible_range": [min, max]); without one
+  // a model takes its population's (ShapeModel::plausibleRange).
+  std::optional<PlausibleRange> plausibleRange;
 };
 
 struct MeasurementSet {
@@ -97,7 +106,8 @@ struct MeasurementSet {
 
   // Parses and checks the JSON form (data/measurements.json). ModelFormat naming what is wrong:
   // unknown kinds, landmark names that do not exist, vertex ids out of range, weights that do not
-  // sum to 1, empty paths, duplicate measurement names.
+  // sum to 1, empty paths, duplicate measurement names, a plausible range that is not finite
+  // with min < max.
   static Result<MeasurementSet> fromJson(const std::string& text);
   std::string toJson() const;
 };

@@ -47,6 +47,10 @@ namespace bodyfit {
 
 inline constexpr uint32_t kShapeModelVersion = 1;
 
+// How many population SDs either side of the mean a measurement may lie when its definition
+// states no plausible range (ShapeModel::plausibleRange); the web page's sliders span the same.
+inline constexpr double kPlausibleRangeSd = 4;
+
 // How the principal directions are stored. kInt16 quantises each column to int16 with its own
 // scale (max |a| / 32767): half the bytes of float32; its reconstruction effect is measured by the
 // trainer (TrainingReport::quantisationMaxErrorMm) and kept ≤ 0.1 mm.
@@ -98,6 +102,11 @@ class ShapeModel {
   std::vector<std::string> measurementNames() const;
   // Index of a measurement by name, or −1.
   int measurementIndex(const std::string& name) const;
+  // The values an estimate accepts for measurement `index` (inclusive; others are
+  // MeasurementOutOfRange, never clamped): the range its definition states, else the training
+  // population's mean ± kPlausibleRangeSd SD (the joint mean and covariance), floored at 0. So a
+  // model trained on a new measurement estimates it. Precondition: index < measurementCount().
+  PlausibleRange plausibleRange(std::size_t index) const;
   const Eigen::VectorXd& mean() const { return parts_.mean; }
   const Eigen::MatrixXd& basis() const { return parts_.basis; }
   BasisStorage basisStorage() const { return parts_.basisStorage; }

@@ -21,38 +21,6 @@ using fit::Requests;
 
 namespace {
 
-// ANSUR II extremes over both sexes (data/ansur2_stats.json), widened to 0.7 × min and
-// 1.35 × max; upper_arm_circumference (not in ANSUR) from the MakeHuman population's range.
-const struct {
-  const char* name;
-  double min, max;
-} kRanges[] = {
-    {"stature", 986, 2690},
-    {"cervicale_height", 829, 2346},
-    {"waist_height", 564, 1681},
-    {"crotch_height", 427, 1392},
-    {"knee_height", 242, 826},
-    {"shoulder_breadth", 198, 660},
-    {"hip_breadth", 185, 639},
-    {"upper_arm_length", 174, 531},
-    {"forearm_length", 118, 443},
-    {"arm_length", 287, 957},
-    {"back_waist_length", 242, 807},
-    {"crotch_length", 331, 1079},
-    {"head_circumference", 350, 857},
-    {"neck_circumference", 193, 694},
-    {"shoulder_circumference", 596, 1908},
-    {"chest_circumference", 487, 1983},
-    {"waist_circumference", 428, 1862},
-    {"hip_circumference", 516, 1810},
-    {"thigh_circumference", 288, 1175},
-    {"calf_circumference", 186, 706},
-    {"ankle_circumference", 109, 396},
-    {"upper_arm_circumference", 150, 600},
-    {"wrist_circumference", 87, 292},
-    {"body_mass", 25, 195},
-};
-
 std::string formatNumber(double v) {
   std::ostringstream s;
   s.precision(1);
@@ -79,12 +47,6 @@ Result<EstimateStages> parseStages(const std::string& name) {
     if (name == estimateStagesName(s)) return s;
   return Status(ErrorCode::kInvalidArgument,
                 "stages '" + name + "' is not one of linear, pca, full");
-}
-
-Result<PlausibleRange> plausibleRange(const std::string& measurement) {
-  for (const auto& r : kRanges)
-    if (measurement == r.name) return PlausibleRange{r.min, r.max};
-  return Status(ErrorCode::kInvalidArgument, "no plausible range for '" + measurement + "'");
 }
 
 Result<Estimator> Estimator::create(const ShapeModel& model) { return create(ShapeModel(model)); }
@@ -211,7 +173,7 @@ std::string measurementList(const ShapeModel& model) {
     if (index < 0)
       return Status(ErrorCode::kInvalidArgument,
                     "unknown measurement '" + name + "'; valid names: " + measurementList(model));
-    BODYFIT_ASSIGN_OR_RETURN(PlausibleRange range, plausibleRange(name));
+    const PlausibleRange range = model.plausibleRange(static_cast<std::size_t>(index));
     const char* unit = name == "body_mass" ? " kg" : " mm";
     if (!std::isfinite(value) || value < range.min || value > range.max)
       return Status(ErrorCode::kMeasurementOutOfRange,

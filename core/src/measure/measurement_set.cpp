@@ -152,6 +152,15 @@ class Fields {
   if (!known) return bad("measurement '" + m.name + "' has unknown kind '" + kind + "'");
   BODYFIT_RETURN_IF_ERROR(f.string("description", m.description, false));
   BODYFIT_RETURN_IF_ERROR(f.number("allowance_mm", m.allowanceMm, false));
+  if (auto it = j.find("plausible_range"); it != j.end()) {
+    const bool pair = it->is_array() && it->size() == 2 && (*it)[0].is_number() &&
+                      (*it)[1].is_number() && std::isfinite((*it)[0].get<double>()) &&
+                      std::isfinite((*it)[1].get<double>());
+    if (!pair || !((*it)[0].get<double>() < (*it)[1].get<double>()))
+      return bad("measurement '" + m.name +
+                 "'.plausible_range must be [min, max], finite, min < max");
+    m.plausibleRange = PlausibleRange{(*it)[0].get<double>(), (*it)[1].get<double>()};
+  }
   switch (m.kind) {
     case MeasurementKind::kHeight:
       return f.string("landmark", m.a);
@@ -331,6 +340,7 @@ std::string MeasurementSet::toJson() const {
                       {"kind", measurementKindName(m.kind)},
                       {"description", m.description},
                       {"allowance_mm", m.allowanceMm}};
+    if (m.plausibleRange) j["plausible_range"] = {m.plausibleRange->min, m.plausibleRange->max};
     switch (m.kind) {
       case MeasurementKind::kHeight:
         j["landmark"] = m.a;

@@ -5,8 +5,6 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "bodyfit/estimate.h"
-
 namespace bodyfit {
 
 std::vector<MeasurementInfo> describeMeasurements(const ShapeModel& model) {
@@ -26,10 +24,9 @@ std::vector<MeasurementInfo> describeMeasurements(const ShapeModel& model) {
     info.allowance = d.allowanceMm;
     info.populationMean = mean[j];
     info.populationSd = std::sqrt(std::max(0.0, covariance(j, j)));
-    if (const Result<PlausibleRange> range = plausibleRange(d.name); range.isOk()) {
-      info.min = range.value().min;
-      info.max = range.value().max;
-    }
+    const PlausibleRange range = model.plausibleRange(i);
+    info.min = range.min;
+    info.max = range.max;
     out.push_back(std::move(info));
   }
   return out;

@@ -154,6 +154,15 @@ int ShapeModel::measurementIndex(const std::string& name) const {
   return parts_.definitions.measurementIndex(name);
 }
 
+PlausibleRange ShapeModel::plausibleRange(std::size_t index) const {
+  const MeasurementDefinition& d = parts_.definitions.measurements[index];
+  if (d.plausibleRange) return *d.plausibleRange;
+  const auto j = static_cast<Eigen::Index>(components() + index);
+  const double mean = parts_.jointMean[j];
+  const double sd = std::sqrt(std::max(0.0, parts_.jointCovariance(j, j)));
+  return {std::max(0.0, mean - kPlausibleRangeSd * sd), mean + kPlausibleRangeSd * sd};
+}
+
 Mesh ShapeModel::meanMesh() const {
   Mesh mesh;
   mesh.positions.resize(static_cast<std::size_t>(parts_.mean.size()));
