@@ -28,11 +28,13 @@ if(BODYFIT_SANITIZE)
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=0)
 endif()
 # Line tables only (-g1): the reports keep their file:line, and full debug info cost another quarter
-# of each instrumented TU's compile time (docs/toolchain.md §7).
+# of each instrumented TU's compile time. -O1 (after the build type's -O2, so it wins), as the
+# sanitizers' own documentation suggests: a third less compile time per instrumented TU
+# (docs/toolchain.md §7), and the reports keep more of the code's own shape.
 function(bodyfit_sanitize target)
   if(BODYFIT_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined
-                           -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g1)
+                           -fno-omit-frame-pointer -fno-sanitize-recover=undefined -g1 -O1)
   endif()
 endfunction()
 
