@@ -736,20 +736,21 @@ bool inSubset(const std::string& name, const std::vector<std::string>& subset) {
   return subset.empty() || std::find(subset.begin(), subset.end(), name) != subset.end();
 }
 
-// The given values of one case. A value outside its documented plausible range (estimate.h)
+// The given values of one case. A value outside its plausible range (ShapeModel::plausibleRange)
 // would be refused; the population builder makes a few such bodies (upper_arm_circumference
 // where the arm presses on the chest), so such values are left out and counted.
 class GivenValues {
  public:
-  explicit GivenValues(const std::vector<std::string>& names) : names_(names) {}
+  GivenValues(const ShapeModel& model, const std::vector<std::string>& names)
+      : model_(model), names_(names) {}
 
   MeasurementValues operator()(const std::vector<double>& v,
                                const std::vector<std::string>& subset) {
     MeasurementValues m;
     for (std::size_t i = 0; i < names_.size(); ++i) {
       if (!std::isfinite(v[i]) || !inSubset(names_[i], subset)) continue;
-      auto range = plausibleRange(names_[i]);
-      if (range.isOk() && (v[i] < range.value().min || v[i] > range.value().max)) {
+      const PlausibleRange range = model_.plausibleRange(i);
+      if (v[i] < range.min || v[i] > range.max) {
         ++leftOut_[names_[i]];
         continue;
       }
@@ -762,6 +763,7 @@ class GivenValues {
   void resetCounts() { leftOut_.clear(); }
 
  private:
+  const ShapeModel& model_;
   const std::vector<std::string>& names_;
   std::map<std::string, std::size_t> leftOut_;
 };
@@ -1023,7 +1025,7 @@ void evaluateTiming(const ModelUnderTest& m, const Subjects& subjects, GivenValu
 Status evaluateModel(const ModelInput& input, const EvalOptions& options, ModelReport& r) {
   BODYFIT_ASSIGN_OR_RETURN(ModelUnderTest m, openModel(input, options));
   r.summary.sex = m.sex;
-  GivenValues given(m.names);
+  GivenValues given(m.model(), m.names);
   writeModelHeader(m, r);
   BODYFIT_RETURN_IF_ERROR(evaluateHeldOut(m, given, r));
   BODYFIT_ASSIGN_OR_RETURN(Subjects subjects, ansurSubjects(m.model(), m.sex, options));

@@ -179,10 +179,16 @@ std::vector<std::string> ShapeModel::measurementNames() const {
 }
 
 int ShapeModel::measurementIndex(const std::string& name) const {
-  const auto& defs = parts_.definitions.measurements;
-  for (std::size_t i = 0; i < defs.size(); ++i)
-    if (defs[i].name == name) return static_cast<int>(i);
-  return -1;
+  return parts_.definitions.measurementIndex(name);
+}
+
+PlausibleRange ShapeModel::plausibleRange(std::size_t index) const {
+  const MeasurementDefinition& d = parts_.definitions.measurements[index];
+  if (d.plausibleRange) return *d.plausibleRange;
+  const auto j = static_cast<Eigen::Index>(components() + index);
+  const double mean = parts_.jointMean[j];
+  const double sd = std::sqrt(std::max(0.0, parts_.jointCovariance(j, j)));
+  return {std::max(0.0, mean - kPlausibleRangeSd * sd), mean + kPlausibleRangeSd * sd};
 }
 
 Mesh ShapeModel::meanMesh() const {
