@@ -4,7 +4,7 @@
 // meshoptimizer as a compiled library only, so its C++ cannot be built into this module; the npm
 // decoder is the same codec, maintained with the library, and runs as its own small wasm (SIMD
 // when the browser has it). There is no encoder here: pages read models, they do not write them.
-#include <emscripten/em_js.h>
+#include <emscripten.h>
 
 #include "bodyfit/vertex_codec.h"
 
@@ -17,7 +17,7 @@ EM_JS(int, bodyfit_js_decode_vertex_buffer,
         if (typeof decode != "function") return 2;
         try {
           const target = new Uint8Array(count * stride);
-          decode(target, count, stride, HEAPU8.subarray(src, src + srcBytes));  // it copies
+          decode(target, count, stride, HEAPU8.subarray(src, src + srcBytes));
           HEAPU8.set(target, dst);
           return 0;
         } catch (e) {
