@@ -1,6 +1,8 @@
 // The measurement editor: one row per measurement of the model, grouped, each with an include
-// toggle, a slider and a numeric field in display units, the fit of the achieved value (or the
-// prediction, when left out) and an error line for what cannot be sent.
+// toggle, a slider between − / + steppers and a numeric field in display units, the fit of the
+// achieved value (or the prediction, when left out) and an error line for what cannot be sent.
+// The steppers are the single-pointer alternative to dragging the slider (WCAG 2.2 2.5.7); the
+// verdict is a word and a symbol as well as a colour (WCAG 1.4.1).
 //
 // The editor owns no state: the app passes values and the included set in (render) and hears
 // about every edit through callbacks. Invalid text never reaches a callback.
@@ -22,6 +24,18 @@ const kFitWords = {
   outside: "outside the allowance",
 };
 
+// What a row shows before its achieved value: a symbol of its own shape for each verdict (hidden
+// from screen readers, which read the word), so the verdict never rests on colour alone.
+export const kVerdicts = {
+  within: { symbol: "✓", word: "within" },
+  near: { symbol: "!", word: "near" },
+  outside: { symbol: "✗", word: "outside" },
+};
+
+// A stepper press moves the value by this many slider steps: 1 cm, 1 in, 1 kg or 1 lb. The
+// slider's own step (0.1) stays for the arrow keys and fine dragging.
+const kStepperSteps = 10;
+
 function element(tag, props = {}, ...children) {
   const node = document.createElement(tag);
   for (const [key, value] of Object.entries(props)) {
@@ -31,6 +45,10 @@ function element(tag, props = {}, ...children) {
   }
   node.append(...children);
   return node;
+}
+
+function stepperButton(text, name, id) {
+  return element("button", { type: "button", id, className: "stepper", "aria-label": name }, text);
 }
 
 export class MeasurementEditor {
@@ -83,6 +101,8 @@ export class MeasurementEditor {
         id: `slider-${id}`,
         "aria-label": `${label} slider`,
       }),
+      decrease: stepperButton("−", `Decrease ${label}`, `down-${id}`),
+      increase: stepperButton("+", `Increase ${label}`, `up-${id}`),
       field: element("input", {
         type: "text",
         id: `value-${id}`,
@@ -103,8 +123,22 @@ export class MeasurementEditor {
     row.root = element(
       "div",
       { className: "row", dataset: { name: m.name } },
-      element("div", { className: "row-head" }, row.include, row.label, row.desc),
-      element("div", { className: "row-controls" }, row.slider, row.field, row.unit),
+      element(
+        "div",
+        { className: "row-head" },
+        element("label", { className: "include-target" }, row.include),
+        row.label,
+        row.desc,
+      ),
+      element(
+        "div",
+        { className: "row-controls" },
+        row.decrease,
+        row.slider,
+        row.increase,
+        row.field,
+        row.unit,
+      ),
       row.fit,
       row.error,
     );
@@ -115,6 +149,8 @@ export class MeasurementEditor {
     });
     row.slider.addEventListener("input", () => this.onSlider(row, "drag"));
     row.slider.addEventListener("change", () => this.onSlider(row, "commit"));
+    row.decrease.addEventListener("click", () => this.onStepper(row, -1));
+    row.increase.addEventListener("click", () => this.onStepper(row, +1));
     row.field.addEventListener("input", () => this.validateField(row));
     row.field.addEventListener("change", () => this.onField(row));
     row.root.addEventListener("focusin", () => this.callbacks.onFocus(m.name));
@@ -130,6 +166,22 @@ export class MeasurementEditor {
     this.setInvalid(row, null);
     row.field.value = formatNumber(value, unit);
     this.callbacks.onValue(row.measurement.name, value, phase);
+  }
+
+  /**
+   * One stepper press: the value shown (the prediction, for a row left out) moves by
+   * kStepperSteps slider steps, kept inside the range, and is committed like a typed value.
+   */
+  onStepper(row, direction) {
+    const unit = unitOf(row.measurement, this.units);
+    const shown = Number(row.slider.value);
+    const next = shown + direction * kStepperSteps * stepOf(unit);
+    const { min, max } = row.range;
+    const value = Math.min(max, Math.max(min, fromDisplay(Number(next.toFixed(8)), unit)));
+    this.setInvalid(row, null);
+    row.field.value = formatNumber(value, unit);
+    row.slider.value = row.field.value;
+    this.callbacks.onValue(row.measurement.name, value, "commit");
   }
 
   /** Parses the field; shows what is wrong next to it. Returns the value, or null if invalid. */
@@ -205,6 +257,7 @@ export class MeasurementEditor {
     const { name, allowance } = row.measurement;
     const achieved = this.result?.achieved?.[name];
     delete row.root.dataset.fit;
+    row.fit.replaceChildren();
     if (!included) {
       row.fit.textContent = predicted
         ? `predicted ${formatNumber(predicted.mean, unit)} ± ${formatValue(predicted.sd, unit)}`
@@ -219,7 +272,16 @@ export class MeasurementEditor {
     }
     const fit = fitClass(requested, achieved, allowance);
     row.root.dataset.fit = fit;
-    row.fit.textContent = `achieved ${formatValue(achieved, unit)} (${formatDelta(achieved - requested, unit)})`;
+    const { symbol, word } = kVerdicts[fit];
+    row.fit.append(
+      element(
+        "span",
+        { className: "verdict" },
+        element("span", { className: "verdict-symbol", "aria-hidden": "true" }, symbol),
+        word,
+      ),
+      ` · achieved ${formatValue(achieved, unit)} (${formatDelta(achieved - requested, unit)})`,
+    );
     row.fit.title = `${kFitWords[fit]} of ${formatValue(allowance, unit)}`;
   }
 

@@ -17,6 +17,7 @@ import { copyText } from "./clipboard.js";
 import { measurementsJson, parseMeasurementsJson, download } from "./measurements_file.js";
 import { createUserState, createPageStatus, recordTiming, mark } from "./page_state.js";
 import { installTestHook } from "./test_hook.js";
+import { turnView, zoomView } from "./view_steps.js";
 
 const $ = (id) => document.getElementById(id);
 const ui = {
@@ -506,6 +507,12 @@ function wireControls() {
   });
   for (const button of document.querySelectorAll("[data-view]")) {
     button.addEventListener("click", () => viewer?.setView(button.dataset.view));
+  }
+  for (const button of document.querySelectorAll("[data-turn]")) {
+    button.addEventListener("click", () => viewer && turnView(viewer, Number(button.dataset.turn)));
+  }
+  for (const button of document.querySelectorAll("[data-zoom]")) {
+    button.addEventListener("click", () => viewer && zoomView(viewer, Number(button.dataset.zoom)));
   }
   for (const button of document.querySelectorAll("[data-export]")) {
     button.addEventListener("click", () => exportAs(button.dataset.export));
