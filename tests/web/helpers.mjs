@@ -29,8 +29,11 @@ const kChromiumArgs = [
   "--enable-unsafe-swiftshader",
 ];
 
-/** Starts a server on dist/ and a browser; returns {server, context, close()}. */
-export async function startBrowser({ dir = kDistDir } = {}) {
+/**
+ * Starts a server on dist/ and a browser; returns {server, context, close()}. `contextOptions`
+ * go to playwright's context (e.g. a phone's viewport, hasTouch, isMobile).
+ */
+export async function startBrowser({ dir = kDistDir, contextOptions = {} } = {}) {
   assert.ok(
     fs.existsSync(path.join(kDistDir, "index.html")),
     `${kDistDir}/index.html not found: run \`npm run build\` first`,
@@ -44,6 +47,7 @@ export async function startBrowser({ dir = kDistDir } = {}) {
     viewport: kViewport,
     deviceScaleFactor: 1,
     acceptDownloads: true,
+    ...contextOptions,
   });
   fs.mkdirSync(kResultsDir, { recursive: true });
   return {
