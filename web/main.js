@@ -11,7 +11,7 @@ import { MeasurementEditor } from "./editor.js";
 import { Engine } from "./engine.js";
 import { kPresets, kDefaultPreset, presetValues } from "./presets.js";
 import { encodeState, decodeState } from "./url_state.js";
-import { labelOf, rangeOf, quantise, acceptMeasurements } from "./measurements.js";
+import { labelOf, rangeOf, quantise, quantiseWithin, acceptMeasurements } from "./measurements.js";
 import { NoticePanel } from "./notice_panel.js";
 import { copyText } from "./clipboard.js";
 import { measurementsJson, parseMeasurementsJson, download } from "./measurements_file.js";
@@ -73,7 +73,7 @@ const notices = new NoticePanel(
 
 const editor = new MeasurementEditor(ui.editor, {
   onValue(name, value, phase) {
-    state.values[name] = quantise(value, name);
+    state.values[name] = quantiseWithin(value, name, rangeOf(measurementOf(name)));
     state.included.add(name);
     if (phase === "drag") scheduleLinear();
     else commit();
@@ -83,8 +83,7 @@ const editor = new MeasurementEditor(ui.editor, {
       // It starts where the model predicted it, so including it does not move the body.
       let value = lastResult?.predicted?.[name]?.mean ?? state.values[name];
       if (!Number.isFinite(value)) value = measurementOf(name).populationMean;
-      const { min, max } = rangeOf(measurementOf(name));
-      state.values[name] = quantise(Math.min(max, Math.max(min, value)), name);
+      state.values[name] = quantiseWithin(value, name, rangeOf(measurementOf(name)));
       state.included.add(name);
     } else {
       state.included.delete(name);
@@ -339,7 +338,7 @@ async function switchSex(sex) {
     const { min, max } = rangeOf(measurementOf(name));
     const v = state.values[name];
     if (v < min || v > max) {
-      state.values[name] = quantise(Math.min(max, Math.max(min, v)), name);
+      state.values[name] = quantiseWithin(v, name, { min, max });
       clamped.push(labelOf(name));
     }
   }

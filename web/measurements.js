@@ -60,7 +60,7 @@ export function acceptMeasurements(values, measurements, units) {
       );
       continue;
     }
-    accepted[name] = quantise(value, name);
+    accepted[name] = quantiseWithin(value, name, { min, max });
   }
   return { accepted, problems };
 }
@@ -80,4 +80,18 @@ export function fitClass(requested, achieved, allowance) {
 export function quantise(value, name) {
   const decimals = name === "body_mass" ? 3 : 2;
   return Number(value.toFixed(decimals));
+}
+
+/**
+ * A value clamped into `range` and quantised, still inside it: rounding the range's own end
+ * (mean + 4 SD, any number of decimals) to 0.01 mm could step past it, and the estimator
+ * refuses a value outside its plausible range.
+ */
+export function quantiseWithin(value, name, { min, max }) {
+  const decimals = name === "body_mass" ? 3 : 2;
+  const scale = 10 ** decimals;
+  const q = quantise(Math.min(max, Math.max(min, value)), name);
+  if (q > max) return Math.floor(max * scale) / scale;
+  if (q < min) return Math.ceil(min * scale) / scale;
+  return q;
 }

@@ -18,8 +18,10 @@ import {
   labelOf,
   groupOf,
   quantise,
+  quantiseWithin,
   acceptMeasurements,
 } from "../../web/measurements.js";
+import { kVerdicts } from "../../web/editor.js";
 import { kPresets, presetValues } from "../../web/presets.js";
 import { parseMeasurementsJson, kMeasurementsFormat } from "../../web/measurements_file.js";
 import { createPageStatus, createUserState, recordTiming, mark } from "../../web/page_state.js";
@@ -187,4 +189,23 @@ test("test hook: a live, read-only view of the page status", () => {
   assert.throws(() => (hook.state = "error"), TypeError);
   assert.equal(hook.crashWorkerForTesting(), true);
   assert.equal(reruns, 1);
+});
+
+test("quantiseWithin: rounding the range's end never steps past it", () => {
+  const range = { min: 345.6651, max: 552.9349 }; // mean ± 4 SD has any number of decimals
+  assert.equal(quantise(552.9349, "knee_height"), 552.93);
+  const upper = { min: 345.6651, max: 552.9351 };
+  assert.equal(quantise(upper.max, "knee_height"), 552.94); // past the end: refused by the core
+  assert.equal(quantiseWithin(upper.max, "knee_height", upper), 552.93);
+  assert.equal(quantiseWithin(1e6, "knee_height", upper), 552.93);
+  assert.equal(quantiseWithin(0, "knee_height", range), 345.67);
+  assert.equal(quantiseWithin(400.123, "knee_height", range), 400.12);
+  assert.equal(quantiseWithin(95.12345, "body_mass", { min: 30, max: 95.1234 }), 95.123);
+});
+
+test("verdicts: a word and a symbol of its own shape for each allowance class", () => {
+  assert.deepEqual(Object.keys(kVerdicts).sort(), ["near", "outside", "within"]);
+  const symbols = Object.values(kVerdicts).map((v) => v.symbol);
+  assert.equal(new Set(symbols).size, 3);
+  for (const [fit, { word }] of Object.entries(kVerdicts)) assert.equal(word, fit);
 });
