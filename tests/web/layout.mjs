@@ -11,6 +11,8 @@ export const kPhones = [
   { width: 360, height: 740 },
 ];
 export const kDesktop = { width: 1280, height: 800 };
+// The width WCAG 1.4.10 (reflow) asks content to fit without sideways scrolling.
+export const kReflow = { width: 320, height: 640 };
 export const kMinTarget = 24; // CSS px, WCAG 2.2 2.5.8
 
 const kAxeScript = path.join(kRepoRoot, "node_modules/axe-core/axe.min.js");

@@ -1,8 +1,9 @@
-// The app on phones (390 × 844 and 360 × 740, touch, mobile viewport) and, for comparison, on a
-// 1280 × 800 desktop: measured on the real layout. No label wraps, no target under 24 × 24 px,
-// nothing scrolls inside the scrolling page, the status line stays clear of the body's projected
-// box in every view, the sticky view never hides the focused control, one-finger touch orbits,
-// a pinch zooms and a tap on a stepper re-estimates. Screenshots go to test-results/.
+// The app on phones (390 × 844 and 360 × 740, touch, mobile viewport; the layout also at 320 px,
+// the reflow width of WCAG 1.4.10) and on a 1280 × 800 desktop, measured on the real layout: no
+// label wraps, no target under 24 × 24 px, nothing scrolls inside the scrolling page, the status
+// line stays clear of the body's projected box in every view, the sticky view never hides the
+// focused control, one-finger touch orbits, a pinch zooms and a tap on a stepper re-estimates.
+// Screenshots go to test-results/.
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import {
@@ -13,7 +14,15 @@ import {
   assertCleanLog,
   shootPage,
 } from "./helpers.mjs";
-import { kPhones, kDesktop, probe, intersects, assertTargets, tabWalk } from "./layout.mjs";
+import {
+  kPhones,
+  kDesktop,
+  kReflow,
+  probe,
+  intersects,
+  assertTargets,
+  tabWalk,
+} from "./layout.mjs";
 
 let phone;
 let desktop;
@@ -74,7 +83,7 @@ async function assertStatusClearOfBody(t, page, viewport) {
   }
 }
 
-for (const viewport of kPhones) {
+for (const viewport of [...kPhones, kReflow]) {
   const name = sizeName(viewport);
 
   test(`phone ${name}: one scrolling page, nothing wraps, every target ≥ 24 px, status clear of the body`, async (t) => {
@@ -106,6 +115,8 @@ for (const viewport of kPhones) {
       await page.close();
     }
   });
+
+  if (viewport === kReflow) continue; // the layout is the same as at 360 px, a little tighter
 
   test(`phone ${name}: Tab reaches every control and the sticky view never hides it`, async (t) => {
     const { page, log } = await openApp(phone, viewport);
