@@ -2,7 +2,8 @@
 // with a notice, a focused row, imperial units, the error panel); Tab reaches every control in
 // order with a visible focus ring and no trap; a keyboard-only flow (units, a stepper, a view,
 // turn and zoom, an export); the steppers change values and re-estimate; turn and zoom move the
-// camera as a drag and a pinch would; verdicts carry a word and a symbol, not colour alone.
+// camera as a drag and a pinch would; verdicts carry a word and a symbol, not colour alone; in
+// forced colours the chosen switch option still stands out.
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import {
@@ -281,6 +282,39 @@ test("verdicts: a word and a symbol of its own shape beside the colour", async (
     assert.equal(new Set(symbols.values()).size, symbols.size, "a different symbol per verdict");
     await page.locator(".row[data-fit]:not([data-fit='within'])").first().scrollIntoViewIfNeeded();
     await shootPage(page, "a11y-verdicts");
+  } finally {
+    await page.close();
+  }
+});
+
+test("forced colours (high contrast): the chosen option of each switch still stands out", async () => {
+  const { page, log } = await openApp();
+  try {
+    await page.emulateMedia({ forcedColors: "active" });
+    // The colour seen: a transparent background shows its nearest painted ancestor's.
+    const looks = await page.$$eval(".segmented", (groups) => {
+      const seen = (el) => {
+        for (let e = el; e; e = e.parentElement) {
+          const c = getComputedStyle(e).backgroundColor;
+          if (!/rgba\(.*, 0\)$/.test(c) && c !== "transparent") return c;
+        }
+        return "canvas";
+      };
+      return groups.map((g) =>
+        [...g.querySelectorAll("label")].map((l) => ({
+          checked: l.querySelector("input").checked,
+          background: seen(l),
+        })),
+      );
+    });
+    for (const options of looks) {
+      const chosen = options.find((o) => o.checked);
+      for (const other of options.filter((o) => !o.checked)) {
+        assert.notEqual(chosen.background, other.background, JSON.stringify(options));
+      }
+    }
+    await shootPage(page, "a11y-forced-colors");
+    assertCleanLog(log);
   } finally {
     await page.close();
   }
