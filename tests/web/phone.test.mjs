@@ -137,7 +137,7 @@ for (const viewport of [...kPhones, kReflow]) {
   });
 }
 
-test("phone: one-finger touch orbits, a pinch zooms, the page does not scroll meanwhile", async (t) => {
+test("phone: one-finger touch orbits, a pinch zooms, the page does not scroll meanwhile; a swipe on the editor does", async (t) => {
   const { page, log } = await openApp(phone, kPhones[0]);
   try {
     const cdp = await page.context().newCDPSession(page);
@@ -191,6 +191,20 @@ test("phone: one-finger touch orbits, a pinch zooms, the page does not scroll me
     assert.ok(pinched.distance < 0.8 * orbited.distance, "pinching out brings the camera closer");
     assert.equal(await page.evaluate(() => window.scrollY), 0, "the page did not scroll");
     await shootPage(page, "phone-390x844-after-touch");
+
+    // A swipe up on the editor, below the view, scrolls the page: the view takes only its own
+    // touches.
+    const stage = await probe(page, "box", ".stage");
+    const y0 = Math.min(kPhones[0].height - 20, stage.bottom + 240);
+    await touch("touchStart", [[200, y0]]);
+    for (let i = 1; i <= 10; i++) {
+      await touch("touchMove", [[200, y0 - 20 * i]]);
+      await page.waitForTimeout(16);
+    }
+    await touch("touchEnd", []);
+    await page.waitForFunction(() => window.scrollY > 100, null, { timeout: 5000 });
+    const after = await page.evaluate(() => window.__bodyfit.view());
+    assert.ok(Math.abs(after.distance - pinched.distance) < 1, "the swipe left the camera alone");
     await cdp.detach();
     assertCleanLog(log);
   } finally {
