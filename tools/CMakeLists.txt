@@ -27,7 +27,7 @@ target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # core/include that tools may include: tools/check_layering.mjs) and the core's header-only
 # helpers the tools share (util/: stopwatch, message text).
 target_include_directories(bodyfit_tools PRIVATE ${CMAKE_SOURCE_DIR}/core/src)
-target_link_libraries(bodyfit_tools PUBLIC bodyfit_core bodyfit_sizing nlohmann_json::nlohmann_json)
+target_link_libraries(bodyfit_tools PUBLIC bodyfit_offline bodyfit_sizing nlohmann_json::nlohmann_json)
 target_compile_options(bodyfit_tools PRIVATE -Wall -Wextra)
 if(BODYFIT_SANITIZE)
   target_compile_options(bodyfit_tools PRIVATE -g0)  # not instrumented here (../CMakeLists.txt)

@@ -152,6 +152,15 @@ class Fields {
   if (!known) return bad("measurement '" + m.name + "' has unknown kind '" + kind + "'");
   BODYFIT_RETURN_IF_ERROR(f.string("description", m.description, false));
   BODYFIT_RETURN_IF_ERROR(f.number("allowance_mm", m.allowanceMm, false));
+  if (auto it = j.find("plausible_range"); it != j.end()) {
+    const bool pair = it->is_array() && it->size() == 2 && (*it)[0].is_number() &&
+                      (*it)[1].is_number() && std::isfinite((*it)[0].get<double>()) &&
+                      std::isfinite((*it)[1].get<double>());
+    if (!pair || !((*it)[0].get<double>() < (*it)[1].get<double>()))
+      return bad("measurement '" + m.name +
+                 "'.plausible_range must be [min, max], finite, min < max");
+    m.plausibleRange = PlausibleRange{(*it)[0].get<double>(), (*it)[1].get<double>()};
+  }
   switch (m.kind) {
     case MeasurementKind::kHeight:
       return f.string("landmark", m.a);
@@ -239,6 +248,23 @@ const char* measurementKindName(MeasurementKind kind) {
   return "unknown";
 }
 
+int MeasurementSet::landmarkIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < landmarks.size(); ++i)
+    if (landmarks[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+const Landmark* MeasurementSet::findLandmark(const std::string& name) const {
+  const int i = landmarkIndex(name);
+  return i < 0 ? nullptr : &landmarks[static_cast<std::size_t>(i)];
+}
+
+int MeasurementSet::measurementIndex(const std::string& name) const {
+  for (std::size_t i = 0; i < measurements.size(); ++i)
+    if (measurements[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
 Result<MeasurementSet> MeasurementSet::fromJson(const std::string& text) {
   const json doc = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded() || !doc.is_object()) return bad("not a JSON object");
@@ -314,6 +340,7 @@ std::string MeasurementSet::toJson() const {
                       {"kind", measurementKindName(m.kind)},
                       {"description", m.description},
                       {"allowance_mm", m.allowanceMm}};
+    if (m.plausibleRange) j["plausible_range"] = {m.plausibleRange->min, m.plausibleRange->max};
     switch (m.kind) {
       case MeasurementKind::kHeight:
         j["landmark"] = m.a;

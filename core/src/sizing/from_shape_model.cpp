@@ -2,7 +2,6 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "bodyfit/estimate.h"
 #include "bodyfit/model.h"
 #include "bodyfit/sizing.h"
 
@@ -45,12 +44,14 @@ Result<SizingModel> sizingModelFromShapeModel(const ShapeModel& model, const std
                   "the model's provenance names no sex: give it (female or male)");
   const Eigen::Index m = static_cast<Eigen::Index>(model.measurementCount());
   std::vector<SizingMeasurement> list;
-  for (const MeasurementDefinition& d : model.definitions().measurements) {
+  const auto& definitions = model.definitions().measurements;
+  for (std::size_t i = 0; i < definitions.size(); ++i) {
+    const MeasurementDefinition& d = definitions[i];
     SizingMeasurement s;
     s.name = d.name;
     s.unit = d.kind == MeasurementKind::kVolume ? "kg" : "mm";
     s.description = d.description;
-    BODYFIT_ASSIGN_OR_RETURN(const PlausibleRange range, plausibleRange(d.name));
+    const PlausibleRange range = model.plausibleRange(i);
     s.min = range.min;
     s.max = range.max;
     s.entrySd = entrySd(d);
