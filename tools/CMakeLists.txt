@@ -14,6 +14,8 @@ add_library(bodyfit_tools STATIC
   landmarks/sleeve_path.cpp
   ansur/ansur_stats.cpp
   population/population.cpp
+  population/body_fit.cpp
+  population/ansur_match.cpp
   population/self_intersection.cpp
   cli/cmd_population.cpp
   eval/eval.cpp
