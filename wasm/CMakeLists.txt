@@ -60,3 +60,46 @@ target_link_options(bodyfit_wasm PRIVATE
   -sMAXIMUM_MEMORY=2GB
   -sFILESYSTEM=0
   -sASSERTIONS=0)
+
+# The sizing-only module (bodyfit_sizing.mjs/.wasm): what the size advisor (src/advisor/) fetches
+# for a first recommendation — the sizing bindings and bodyfit_sizing, none of the mesh model,
+# measurer or estimator (a static link pulls in only what the bindings reach). -Os here: a
+# recommendation is a few thousand small matrix-vector products, not the estimator's hot loops, so
+# the bytes over the wire matter more than speed (docs/size-advisor.md has the figures).
+set(BODYFIT_SIZING_WASM_OPT "-Os" CACHE STRING "Optimisation level of the sizing-only module")
+# bodyfit_sizing's own sources again, compiled -Os (the library target is compiled -O3 for the
+# full module): LLVM's -O3 inlining copied the JSON parser into every caller.
+get_target_property(sizing_sources bodyfit_sizing SOURCES)
+list(FILTER sizing_sources EXCLUDE REGEX "from_shape_model")
+list(TRANSFORM sizing_sources PREPEND "${PROJECT_SOURCE_DIR}/core/")
+add_library(bodyfit_sizing_small STATIC ${sizing_sources})
+target_include_directories(bodyfit_sizing_small PUBLIC ${PROJECT_SOURCE_DIR}/core/include
+                           PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+target_link_libraries(bodyfit_sizing_small PUBLIC bodyfit_core Eigen3::Eigen
+                      nlohmann_json::nlohmann_json)
+target_compile_options(bodyfit_sizing_small PRIVATE ${BODYFIT_SIZING_WASM_OPT} -fno-exceptions)
+add_executable(bodyfit_sizing_wasm sizing_bindings.cpp)
+target_link_libraries(bodyfit_sizing_wasm PRIVATE bodyfit_sizing_small)
+target_compile_definitions(bodyfit_sizing_wasm PRIVATE BODYFIT_SIZING_ONLY=1)
+target_compile_options(bodyfit_sizing_wasm PRIVATE ${BODYFIT_SIZING_WASM_OPT} -fno-exceptions)
+set_target_properties(bodyfit_sizing_wasm PROPERTIES
+  OUTPUT_NAME bodyfit_sizing
+  SUFFIX ".mjs"
+  RUNTIME_OUTPUT_DIRECTORY "${BODYFIT_WASM_OUT_DIR}")
+target_link_options(bodyfit_sizing_wasm PRIVATE
+  ${BODYFIT_SIZING_WASM_OPT}
+  -fno-exceptions
+  --bind
+  -sMODULARIZE=1
+  -sEXPORT_ES6=1
+  -sEXPORT_NAME=createBodyfitSizingModule
+  -sENVIRONMENT=web,worker
+  -sALLOW_MEMORY_GROWTH=1
+  -sFILESYSTEM=0
+  -sASSERTIONS=0)
+# The sizing files ship in the package beside the module (dist/sizing/), where the advisor finds
+# them by URL; re-copied whenever data/sizing/ changes.
+foreach(sex female male)
+  configure_file("${PROJECT_SOURCE_DIR}/data/sizing/${sex}.json"
+                 "${BODYFIT_WASM_OUT_DIR}/sizing/${sex}.json" COPYONLY)
+endforeach()

@@ -76,8 +76,11 @@ class SizingHandle {
     return out;
   }
 
-  // The `bodyfit-sizing/1` text of this model (SizingModel::toJson).
+#ifndef BODYFIT_SIZING_ONLY
+  // The `bodyfit-sizing/1` text of this model (SizingModel::toJson). Not in the sizing-only
+  // module: the advisor never writes a sizing file, and the writer is a fifth of its code.
   std::string toJson() const { return model_.toJson(); }
+#endif
 
   // {code, message} or Ok with chart (a _SizeChart) and info (sizeChartToJson's text).
   val parseChart(const std::string& text) const {
@@ -132,10 +135,13 @@ val loadSizingJson(const std::string& text) {
 
 }  // namespace
 
-// The sizing model of a loaded mesh model: {code, message} or Ok with sizing (a _Sizing).
+#ifndef BODYFIT_SIZING_ONLY
+// The sizing model of a loaded mesh model: {code, message} or Ok with sizing (a _Sizing). Not in
+// the sizing-only module (bodyfit_sizing.mjs), which must not pull in the mesh model's code.
 val sizingOfShapeModel(const bodyfit::ShapeModel& model) {
   return sizingObject(bodyfit::sizingModelFromShapeModel(model));
 }
+#endif
 
 }  // namespace bodyfit_wasm
 
@@ -145,7 +151,9 @@ EMSCRIPTEN_BINDINGS(bodyfit_sizing) {
   emscripten::function("_loadSizingJson", &bodyfit_wasm::loadSizingJson);
   emscripten::class_<SizingHandle>("_Sizing")
       .function("_info", &SizingHandle::info)
+#ifndef BODYFIT_SIZING_ONLY
       .function("_toJson", &SizingHandle::toJson)
+#endif
       .function("_parseChart", &SizingHandle::parseChart)
       .function("_recommend", &SizingHandle::recommend);
   emscripten::class_<SizeChartHandle>("_SizeChart");
