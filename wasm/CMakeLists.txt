@@ -67,6 +67,8 @@ target_link_options(bodyfit_wasm PRIVATE
 # recommendation is a few thousand small matrix-vector products, not the estimator's hot loops, so
 # the bytes over the wire matter more than speed (docs/size-advisor.md has the figures).
 set(BODYFIT_SIZING_WASM_OPT "-Os" CACHE STRING "Optimisation level of the sizing-only module")
+# No SIMD: it saved nothing here (99.8 against 100.0 KB gzip) and the code has no hot loop.
+set(sizing_wasm_flags ${BODYFIT_SIZING_WASM_OPT} -fno-exceptions)
 # bodyfit_sizing's own sources again, compiled -Os (the library target is compiled -O3 for the
 # full module): LLVM's -O3 inlining copied the JSON parser into every caller.
 get_target_property(sizing_sources bodyfit_sizing SOURCES)
@@ -77,18 +79,17 @@ target_include_directories(bodyfit_sizing_small PUBLIC ${PROJECT_SOURCE_DIR}/cor
                            PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(bodyfit_sizing_small PUBLIC bodyfit_core Eigen3::Eigen
                       nlohmann_json::nlohmann_json)
-target_compile_options(bodyfit_sizing_small PRIVATE ${BODYFIT_SIZING_WASM_OPT} -fno-exceptions)
+target_compile_options(bodyfit_sizing_small PRIVATE ${sizing_wasm_flags})
 add_executable(bodyfit_sizing_wasm sizing_bindings.cpp)
 target_link_libraries(bodyfit_sizing_wasm PRIVATE bodyfit_sizing_small)
 target_compile_definitions(bodyfit_sizing_wasm PRIVATE BODYFIT_SIZING_ONLY=1)
-target_compile_options(bodyfit_sizing_wasm PRIVATE ${BODYFIT_SIZING_WASM_OPT} -fno-exceptions)
+target_compile_options(bodyfit_sizing_wasm PRIVATE ${sizing_wasm_flags})
 set_target_properties(bodyfit_sizing_wasm PROPERTIES
   OUTPUT_NAME bodyfit_sizing
   SUFFIX ".mjs"
   RUNTIME_OUTPUT_DIRECTORY "${BODYFIT_WASM_OUT_DIR}")
 target_link_options(bodyfit_sizing_wasm PRIVATE
-  ${BODYFIT_SIZING_WASM_OPT}
-  -fno-exceptions
+  ${sizing_wasm_flags}
   --bind
   -sMODULARIZE=1
   -sEXPORT_ES6=1

@@ -722,3 +722,115 @@ export type WorkerResponse =
   | { type: "error"; id: number; error: WorkerErrorData }
   /** The module hit a WebAssembly.RuntimeError; the worker must be replaced. */
   | { type: "crashed"; id: number; message: string };
+
+// ---------------------------------------------------------------------------------------------
+// <bodyfit-size-advisor> (import "bodyfit/size-advisor"; docs/size-advisor.md)
+// ---------------------------------------------------------------------------------------------
+
+/** How sure the advisor is, in words: P(best) ≥ 0.75 high, ≥ 0.45 medium, else low. */
+export type SizeAdvisorConfidence = "high" | "medium" | "low";
+
+/** `ready`: the engine and the chart are loaded and the questions are on screen. */
+export interface SizeAdvisorReadyDetail {
+  /** The `chart` attribute as given. */
+  chart: string;
+  chartName: string;
+  garment: string;
+  /** The sizing model used: the chart's sex, or the shopper's choice for a unisex chart. */
+  sex: "female" | "male";
+  /** Every size of the chart, smallest first. */
+  sizes: string[];
+  /** The sizes that may be recommended (`in-stock`, or every size). */
+  inStock: string[];
+}
+
+/**
+ * `recommend`: a recommendation is on screen. Sizes and verdicts only: no event carries a body
+ * measurement, so nothing the shopper typed leaves the element.
+ */
+export interface SizeAdvisorRecommendDetail {
+  size: string;
+  probability: number;
+  confidence: SizeAdvisorConfidence;
+  /** The runner-up, or null. */
+  alternative: string | null;
+  alternativeProbability: number;
+  /** "Between size and alternative". */
+  between: boolean;
+  decidingZone: string | null;
+  noSizeFits: { end: "above_largest" | "below_smallest"; zone: string } | null;
+  /** The recommended size's verdict per chart zone. */
+  zones: { measurement: string; level: FitLevel; entered: boolean }[];
+  sizes: { label: string; probability: number; inStock: boolean }[];
+  fit: FitPreference;
+  /** How many ask-next questions the shopper answered or skipped (0–3). */
+  questionsAsked: number;
+}
+
+/** `select`: the shopper chose a size button; `add-to-cart`: pressed "Add … to cart". */
+export interface SizeAdvisorSizeDetail {
+  size: string;
+  /** It is the recommended size. */
+  recommended: boolean;
+  probability: number;
+}
+
+/** `close`: the dialog closed; size = the size chosen or recommended last, or null. */
+export interface SizeAdvisorCloseDetail {
+  size: string | null;
+  /** "button" (✕), "dismiss" (Escape / backdrop), "api" (element.close()). */
+  reason: "button" | "dismiss" | "api";
+}
+
+/** `error`: something the shopper sees as a message. */
+export interface SizeAdvisorErrorDetail {
+  /**
+   * ChartLoad (the chart URL failed), SizeChart (the chart is invalid), Engine (the advisor's own
+   * files failed), InvalidInput (an answer is not a number or out of range; `field` names the
+   * input), Body (the 3D view failed), or a BodyfitError code from the engine.
+   */
+  code: "ChartLoad" | "Engine" | "InvalidInput" | "Body" | BodyfitErrorCode;
+  message: string;
+  /** The attribute ("chart") or input name ("h-cm", "w-lb", "answer", …), or null. */
+  field: string | null;
+}
+
+export interface SizeAdvisorEventMap {
+  ready: CustomEvent<SizeAdvisorReadyDetail>;
+  recommend: CustomEvent<SizeAdvisorRecommendDetail>;
+  select: CustomEvent<SizeAdvisorSizeDetail>;
+  "add-to-cart": CustomEvent<SizeAdvisorSizeDetail>;
+  close: CustomEvent<SizeAdvisorCloseDetail>;
+  error: CustomEvent<SizeAdvisorErrorDetail>;
+}
+
+/**
+ * The element. Attributes (all live): chart (URL of a bodyfit-sizechart/1 file), in-stock (size
+ * labels, space or comma separated), sex (female | male, for unisex charts), units (metric | us |
+ * uk), locale (BCP 47; en and de catalogues), fit (tight | regular | loose), model-base (folder
+ * URL of the <sex>.bfmodel files "See my body" loads; default "models/").
+ */
+export declare class SizeAdvisorElement extends HTMLElement {
+  static readonly observedAttributes: string[];
+  /** Opens the dialog, loading the advisor first if needed. */
+  open(): Promise<void>;
+  close(): void;
+  /** Deletes every measurement held, in memory and remembered on this device. */
+  forget(): void;
+  addEventListener<K extends keyof SizeAdvisorEventMap>(
+    type: K,
+    listener: (this: SizeAdvisorElement, ev: SizeAdvisorEventMap[K]) => unknown,
+    options?: boolean | AddEventListenerOptions,
+  ): void;
+  addEventListener(
+    type: string,
+    listener: EventListenerOrEventListenerObject,
+    options?: boolean | AddEventListenerOptions,
+  ): void;
+}
+
+declare global {
+  interface HTMLElementTagNameMap {
+    "bodyfit-size-advisor": SizeAdvisorElement;
+  }
+}

@@ -306,6 +306,32 @@ test("a bad chart URL and bad answers give clear messages and error events", asy
   await a.field("answer").fill("5");
   await a.submit.click();
   assert.match(await a.alert.textContent(), /must be between/);
+  // Live attributes on an open result: in-stock without the best size recommends again.
+  await a.root.locator('button[data-action="skip"]').click();
+  const best = await a.root.locator('[part="result"] .big').getAttribute("data-size");
+  await page
+    .locator("#advisor-top")
+    .evaluate(
+      (el, b) =>
+        el.setAttribute(
+          "in-stock",
+          ["82", "86", "90", "94", "98"].filter((s) => s !== b).join(","),
+        ),
+      best,
+    );
+  await page.waitForFunction(
+    (b) =>
+      document.getElementById("advisor-top").shadowRoot.querySelector(".big")?.dataset.size !== b,
+    best,
+  );
+  assert.equal(await a.root.locator(`#size-${best}`).isDisabled(), true);
+  assert.match(await a.root.locator(`#size-${best}`).textContent(), /out of stock/);
+  const again = (await events(page, "recommend")).at(-1);
+  assert.notEqual(again.detail.size, best);
+  // The locale attribute re-renders in German, numbers with a decimal comma.
+  await page.locator("#advisor-top").evaluate((el) => el.setAttribute("locale", "de"));
+  assert.match(await a.root.locator(".sure").textContent(), /\(\d+\s?%\)/);
+  assert.equal(await a.root.locator("#advisor-title").textContent(), "Ihre Größe finden");
   await page.close();
 });
 

@@ -17,7 +17,7 @@ const kOut = path.join(kRoot, "wasm/src/advisor/how_to_measure.js");
 const kCellMm = 8; // silhouette grid
 const kSimplifyMm = 5; // Douglas–Peucker tolerance of the outline
 const kMarginMm = 30;
-const kStrokeMm = 14;
+const kStrokeMm = 18;
 
 /** Cells of a grid covered by the projected triangles (front view: x right, y up). */
 function rasterize(positions, indices, box) {

@@ -108,6 +108,7 @@ const en = {
   forget: "Forget me",
   forgotten: "Your measurements were deleted from this device.",
   startOver: "Change my answers",
+  retry: "Try again",
   outOfStock: "out of stock",
   errors: {
     chart: (url) => `The size chart could not be loaded (${url}). Please try again later.`,
@@ -217,6 +218,7 @@ const de = {
   forget: "Meine Daten löschen",
   forgotten: "Ihre Maße wurden von diesem Gerät gelöscht.",
   startOver: "Angaben ändern",
+  retry: "Erneut versuchen",
   outOfStock: "nicht vorrätig",
   errors: {
     chart: (url) =>

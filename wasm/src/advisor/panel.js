@@ -529,7 +529,7 @@ export class AdvisorPanel {
           ? w.errors.chartInvalid(e.message)
           : w.errors.engine;
     return `<p class="error" role="alert" part="error">${esc(text)}</p>
-<div class="actions"><button type="button" data-action="retry">↻</button></div>`;
+<div class="actions"><button type="button" data-action="retry">${esc(w.retry)}</button></div>`;
   }
 
   #field(id, label, unit) {
@@ -590,8 +590,8 @@ export class AdvisorPanel {
       )
       .join("")}</div></fieldset>
 ${this.#errorLine()}
-${this.#rememberHtml()}
-<div class="actions"><button type="submit" class="primary" part="primary">${esc(w.submit)}</button></div></form>`;
+<div class="actions"><button type="submit" class="primary" part="primary">${esc(w.submit)}</button></div></form>
+${this.#rememberHtml()}`;
   }
 
   #rememberHtml() {
