@@ -109,13 +109,20 @@ async function run(context, base, { throttle, cdpOf }) {
   const readyMs = Date.now() - t0;
   await root.locator('input[name="h-cm"]').fill("165");
   await root.locator('input[name="w-kg"]').fill("60");
-  const t1 = Date.now();
-  await root.locator('button[type="submit"]').click();
-  await page.waitForFunction(() => {
-    const d = document.getElementById("advisor-top").shadowRoot.querySelector("dialog");
-    return d.querySelector('form[data-form="question"]') || d.querySelector('[part="result"]');
+  // Submit → the next frame with the question or the size on it, timed in the page (the click
+  // and the wait through the test driver would add its own round trips).
+  const recommendMs = await page.evaluate(async () => {
+    const root = document.getElementById("advisor-top").shadowRoot;
+    const t = performance.now();
+    root.querySelector('button[type="submit"]').click();
+    await new Promise((r) => requestAnimationFrame(() => setTimeout(r, 0)));
+    if (!root.querySelector('form[data-form="question"], [part="result"]'))
+      throw new Error("no recommendation after submit");
+    return performance.now() - t;
   });
-  const recommendMs = Date.now() - t1;
+  const engineMs = await page.evaluate(
+    () => performance.getEntriesByName("bodyfit-advisor:recommend")[0]?.duration ?? NaN,
+  );
   const firstWire = wire.slice(nBefore);
   const shiftAfterOpen = await page.evaluate(() => window.__perf.shift);
   await root
@@ -140,6 +147,7 @@ async function run(context, base, { throttle, cdpOf }) {
     firstFiles: firstWire.map((w) => `${path.basename(w.url)} ${w.bytes}`),
     readyMs,
     recommendMs,
+    engineMs,
     bodyMs,
   };
 }
@@ -166,6 +174,39 @@ const launch = async () => {
   };
 };
 
+/**
+ * The embed's own longest task: the page loads with its script held back, settles, and then the
+ * same script is added (as a tag manager would), so the page's own first layout is not counted.
+ */
+async function embedOnly(context) {
+  const page = await context.newPage();
+  let held = true;
+  await page.route(/assets\/shop-[^/]*\.js$/, (route) => (held ? route.abort() : route.continue()));
+  let src = null;
+  page.on("request", (r) => /assets\/shop-[^/]*\.js$/.test(r.url()) && (src ??= r.url()));
+  await page.addInitScript(() => {
+    window.__longest = 0;
+    new PerformanceObserver((l) =>
+      l.getEntries().forEach((e) => (window.__longest = Math.max(window.__longest, e.duration))),
+    ).observe({ type: "longtask", buffered: true });
+  });
+  await page.goto(new URL("examples/shop.html", base).href, { waitUntil: "load" });
+  await page.waitForTimeout(1000);
+  held = false;
+  const longest = await page.evaluate(async (url) => {
+    window.__longest = 0;
+    const script = document.createElement("script");
+    script.type = "module";
+    script.src = url;
+    document.head.append(script);
+    await customElements.whenDefined("bodyfit-size-advisor");
+    await new Promise((r) => setTimeout(r, 500));
+    return window.__longest;
+  }, src);
+  await page.close();
+  return longest;
+}
+
 /** The same page with the embed's script blocked: what the shop page costs by itself. */
 async function baseline(context) {
   const page = await context.newPage();
@@ -185,9 +226,11 @@ async function baseline(context) {
 
 const results = { fast: [], cold: [], warm: [] };
 const baselines = [];
+const embedTasks = [];
 for (let i = 0; i < kRuns; i++) {
   let b = await launch();
   baselines.push(await baseline(b.context));
+  embedTasks.push(await embedOnly(b.context));
   await b.close();
   b = await launch();
   results.fast.push(await run(b.context, base, {}));
@@ -207,7 +250,7 @@ console.log(
   `  before interaction: ${kb(m("fast", "beforeBytes"))} gzip (goal ≤ 10 KB) — ${first.beforeFiles.join(", ")}`,
 );
 console.log(
-  `  longest task before interaction: ${m("fast", "longest").toFixed(0)} ms unthrottled, ${m("cold", "longest").toFixed(0)} ms at 4× CPU (goal ≤ 50 ms; 0 = no task over 50 ms); the page without the embed: ${median(baselines).toFixed(0)} ms`,
+  `  longest task before interaction: ${m("fast", "longest").toFixed(0)} ms unthrottled, ${m("cold", "longest").toFixed(0)} ms at 4× CPU (goal ≤ 50 ms; 0 = no task over 50 ms); the page without the embed: ${median(baselines).toFixed(0)} ms; the embed's own (its script added after the page settled): ${median(embedTasks).toFixed(0)} ms`,
 );
 console.log(
   `  layout shift before interaction: ${m("fast", "shift").toFixed(4)} (goal 0); after opening the advisor: ${m("fast", "shiftAfterOpen").toFixed(4)}`,
@@ -221,6 +264,6 @@ for (const set of ["fast", "cold", "warm"]) {
     warm: "Slow 4G + 4× CPU, warm cache",
   }[set];
   console.log(
-    `  ${label}: advisor ready after the click ${m(set, "readyMs")} ms, recommendation after submit ${m(set, "recommendMs")} ms, body on screen after "See my body" ${m(set, "bodyMs")} ms`,
+    `  ${label}: advisor ready after the click ${m(set, "readyMs")} ms, recommendation on screen after submit ${m(set, "recommendMs").toFixed(0)} ms (the engine's call ${m(set, "engineMs").toFixed(0)} ms), body on screen after "See my body" ${m(set, "bodyMs")} ms`,
   );
 }

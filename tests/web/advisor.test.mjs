@@ -247,7 +247,9 @@ test("phone 390 × 844, keyboard only, German, ft + in and st + lb round trips",
   const zones = await a.root.locator('[part="zones"] tr').allTextContents();
   for (const row of zones) assert.match(row, / in/, `zones in inches: ${row}`);
   await page.screenshot({ path: screenshotPath("advisor-phone-4-result") });
-  await page.screenshot({ path: screenshotPath("advisor-phone-4-result-full"), fullPage: true });
+  // The dialog scrolls inside itself on a phone: its end, with the size buttons and actions.
+  await a.dialog.evaluate((d) => d.scrollTo(0, d.scrollHeight));
+  await page.screenshot({ path: screenshotPath("advisor-phone-5-result-end") });
   // Every target in the dialog is at least 24 × 24 px.
   const small = await a.dialog.evaluate((d) =>
     [...d.querySelectorAll("button, input, select")]

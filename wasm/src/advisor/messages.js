@@ -90,6 +90,8 @@ const en = {
     `${zone} ${body} is near the ${side === "hi" ? "top" : "bottom"} of ${size} (${interval}), so ${side === "hi" ? "slightly snug" : "slightly roomy"} there.`,
   reasonOutside: (zone, body, size, interval, side) =>
     `${zone} ${body} is ${side === "hi" ? "above" : "below"} ${size} (${interval}), so ${side === "hi" ? "tight" : "loose"} there.`,
+  reasonJust: (zone, body, size, interval, side) =>
+    `${zone} ${body} is just ${side === "hi" ? "above" : "below"} ${size} (${interval}), so ${side === "hi" ? "slightly snug" : "slightly roomy"} there.`,
   reasonFrom: (inputs) => `Worked out from ${inputs}.`,
   and: (list) => new Intl.ListFormat("en", { type: "conjunction" }).format(list),
   otherSizes: "Choose a size",
@@ -201,6 +203,8 @@ const de = {
     `${zone} ${body} liegt am ${side === "hi" ? "oberen" : "unteren"} Rand von ${size} (${interval}), dort also ${side === "hi" ? "etwas knapp" : "etwas weit"}.`,
   reasonOutside: (zone, body, size, interval, side) =>
     `${zone} ${body} liegt ${side === "hi" ? "über" : "unter"} ${size} (${interval}), dort also ${side === "hi" ? "eng" : "weit"}.`,
+  reasonJust: (zone, body, size, interval, side) =>
+    `${zone} ${body} liegt knapp ${side === "hi" ? "über" : "unter"} ${size} (${interval}), dort also ${side === "hi" ? "etwas knapp" : "etwas weit"}.`,
   reasonFrom: (inputs) => `Berechnet aus ${inputs}.`,
   and: (list) => new Intl.ListFormat("de", { type: "conjunction" }).format(list),
   otherSizes: "Größe wählen",

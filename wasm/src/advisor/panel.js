@@ -345,11 +345,14 @@ export class AdvisorPanel {
   #recommend(ask) {
     if (!this.chart) return;
     let rec;
+    const start = performance.now();
     try {
       rec = this.chart.sizing.recommend(this.chart.chart, this.state.entered, {
         fit: this.state.fit,
         inStock: this.#inStock(),
       });
+      // A User Timing entry, for the page's own monitoring and bench/advisor_weight.mjs.
+      performance.measure("bodyfit-advisor:recommend", { start, end: performance.now() });
     } catch (e) {
       this.#fail(new AdvisorError(e.code ?? "Engine", e.message));
       return;
@@ -655,9 +658,10 @@ ${this.#errorLine()}
       const args = [zoneName(z.measurement), body, best.label, iv(z.interval)];
       if (z.level === "good") return w.reasonInside(...args);
       const side = z.level.endsWith("tight") ? "hi" : "lo";
-      return z.level.startsWith("slightly")
-        ? w.reasonNear(...args, side)
-        : w.reasonOutside(...args, side);
+      if (!z.level.startsWith("slightly")) return w.reasonOutside(...args, side);
+      const { lo, hi } = z.interval;
+      const inside = (lo == null || z.predicted >= lo) && (hi == null || z.predicted <= hi);
+      return inside ? w.reasonNear(...args, side) : w.reasonJust(...args, side);
     });
     const inputs = Object.keys(s.entered).map((n) => w.names[n] ?? n);
     reasons.push(w.reasonFrom(w.and(inputs)));
