@@ -23,6 +23,7 @@ add_library(bodyfit_core STATIC
   src/fit/untangle.cpp
   src/fit/estimate.cpp
   src/fit/stage1.cpp
+  src/rig/rig.cpp
 )
 target_include_directories(bodyfit_core PUBLIC include PRIVATE src)
 target_link_libraries(bodyfit_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -50,6 +50,15 @@ target_compile_definitions(bodyfit_tests PRIVATE
 add_dependencies(bodyfit_tests body_basis)
 gtest_discover_tests(bodyfit_tests DISCOVERY_TIMEOUT 60)
 
+# The rig (issue 17) in its own executable: it needs the committed models and the basis only.
+add_executable(bodyfit_rig_tests core/rig_test.cpp)
+target_link_libraries(bodyfit_rig_tests PRIVATE bodyfit_basis_fixture bodyfit_tools GTest::gtest_main)
+bodyfit_sanitize(bodyfit_rig_tests)
+target_include_directories(bodyfit_rig_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(bodyfit_rig_tests PRIVATE BODYFIT_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
+add_dependencies(bodyfit_rig_tests body_basis)
+gtest_discover_tests(bodyfit_rig_tests DISCOVERY_TIMEOUT 60)
+
 # The CGAL reference for the girth geometry, only where CGAL is installed (libcgal-dev). Not in
 # the sanitizer build: it checks our numbers against CGAL's, not memory safety, and CGAL under
 # ASan doubles that build's time.

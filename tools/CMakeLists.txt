@@ -21,6 +21,10 @@ add_library(bodyfit_tools STATIC
   sizing/ansur_charts.cpp
   sizing/sizing_eval.cpp
   cli/cmd_size.cpp
+  rig/humanoid.cpp
+  rig/rig_import.cpp
+  rig/rig_fit.cpp
+  cli/cmd_rig_model.cpp
 )
 target_include_directories(bodyfit_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # The estimator's internal tuning (core/src/fit/tuning.h, the one core header outside

@@ -147,6 +147,47 @@ class Model {
     const bodyfit::Mesh mean = model.meanMesh();
     out.set("meanPositions", copyOut(mean.positions));
     out.set("meanNormals", copyOut(bodyfit::vertexNormals(mean)));
+    out.set("rig", rigObject(model, mean));
+    return out;
+  }
+
+  // The model's rig (bodyfit/rig.h) as {bones, parents, skinJoints, skinWeights, meanJoints}, or
+  // null when the model has none.
+  static val rigObject(const bodyfit::ShapeModel& model, const bodyfit::Mesh& mean) {
+    const bodyfit::Rig* rig = model.rig();
+    if (!rig) return val::null();
+    val out = val::object();
+    val bones = val::array(), parents = val::array();
+    for (std::size_t b = 0; b < rig->boneCount(); ++b) {
+      bones.call<void>("push", rig->boneNames[b]);
+      parents.call<void>("push", rig->parents[b]);
+    }
+    out.set("bones", bones);
+    out.set("parents", parents);
+    out.set("skinJoints", copyOut(rig->skinJoints));
+    out.set("skinWeights", copyOut(rig->skinWeights));
+    out.set("meanJoints", copyOut(bodyfit::regressJoints(*rig, mean.positions)));
+    return out;
+  }
+
+  // The rig's joints of any body of the model's topology (Float32Array xyz in mm): for bodies
+  // not from estimate() (a loaded or edited mesh). {code, message} when there is no rig.
+  val joints(const val& positions) const {
+    const bodyfit::Rig* rig = estimator_->model().rig();
+    if (!rig)
+      return statusObject(
+          bodyfit::Status(bodyfit::ErrorCode::kInvalidArgument,
+                          "this model has no rig (add one with bodyfit rig-model)"));
+    const std::size_t n = positions["length"].as<std::size_t>();
+    if (n != 3 * estimator_->model().vertexCount())
+      return statusObject(bodyfit::Status(bodyfit::ErrorCode::kInvalidArgument,
+                                          "positions has " + std::to_string(n) +
+                                              " values, expected 3 × " +
+                                              std::to_string(estimator_->model().vertexCount())));
+    std::vector<float> p(n);
+    val(emscripten::typed_memory_view(n, p.data())).call<void>("set", positions);
+    val out = okObject();
+    out.set("joints", copyOut(bodyfit::regressJoints(*rig, p)));
     return out;
   }
 
@@ -172,6 +213,7 @@ class Model {
 
     val out = okObject();
     out.set("positions", copyOut(e.mesh.positions));
+    out.set("joints", e.joints.empty() ? val::null() : copyOut(e.joints));
     val requested = val::object(), achieved = val::object(), predicted = val::object();
     for (const auto& [name, value] : e.requested) requested.set(name, value);
     for (const auto& [name, value] : e.achieved) achieved.set(name, value);
@@ -262,5 +304,6 @@ EMSCRIPTEN_BINDINGS(bodyfit) {
       .function("_load", &Model::load)
       .function("_info", &Model::info)
       .function("_estimate", &Model::estimate)
+      .function("_joints", &Model::joints)
       .function("_sizing", &Model::sizing);
 }

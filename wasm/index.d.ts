@@ -172,6 +172,22 @@ export interface BodyMesh extends MeshArrays {
   normals: Float32Array;
 }
 
+/**
+ * The avatar skeleton a model may carry (docs/rigging.md): bones named after VRM 1.0's humanoid
+ * bones, parents first; the bind pose is the rest (A-) pose with identity bone rotations, each
+ * bone at its joint.
+ */
+export interface Rig {
+  /** VRM humanoid bone names ("hips", "leftUpperArm", ...), parents before children. */
+  readonly bones: readonly string[];
+  /** Index of each bone's parent, -1 for the root ("hips"). */
+  readonly parents: readonly number[];
+  /** 4 bone indices per vertex. */
+  readonly skinJoints: Uint8Array;
+  /** 4 weights per vertex in 1/255, each vertex's summing to 255. */
+  readonly skinWeights: Uint8Array;
+}
+
 /** The geometry a measurement used on the estimated body, for overlays. */
 export interface MeasurementExplain {
   readonly name: string;
@@ -232,6 +248,8 @@ export interface EstimateOptions {
 /** One estimated body. Every array is the caller's own copy. */
 export interface EstimateResult extends BodyMesh {
   stages: EstimateStages;
+  /** The rig's joints on this body, xyz per bone of `model.rig` (mm); null without a rig. */
+  joints: Float32Array | null;
   /** The measurements given (mm / kg), as the estimate used them. */
   requested: Record<string, number>;
   /** Every measurement, measured on the resulting body. */
@@ -262,8 +280,10 @@ export interface ModelInfo {
   readonly faces: Uint32Array;
   /** PCA components. */
   readonly components: number;
-  /** The population mean body. */
-  readonly meanBody: BodyMesh;
+  /** The population mean body, with its joints (null when the model has no rig). */
+  readonly meanBody: BodyMesh & { joints: Float32Array | null };
+  /** The skeleton and skin weights, or null for a model file without a rig. */
+  readonly rig: Rig | null;
 }
 
 /** A model loaded in this thread. Holds wasm memory until `dispose()`. */
@@ -278,6 +298,12 @@ export interface BodyfitModel extends ModelInfo {
    *                          the message names the measurement and the range)
    */
   estimate(measurements: Measurements, options?: EstimateOptions): EstimateResult;
+  /**
+   * The rig's joints (xyz per bone, mm) of any body of this model's topology. Throws
+   * BodyfitError 'InvalidArgument' when positions is not 3 × vertexCount floats, the model has
+   * no rig, or it is disposed.
+   */
+  joints(positions: Float32Array): Float32Array;
   /**
    * The model's sizing model (its measurement block, definitions, plausible ranges, default entry
    * noise), for size recommendations without the mesh. A separate object with its own memory:

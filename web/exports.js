@@ -5,10 +5,15 @@ import * as THREE from "three";
 import { GLTFExporter } from "three/addons/exporters/GLTFExporter.js";
 import { OBJExporter } from "three/addons/exporters/OBJExporter.js";
 import { STLExporter } from "three/addons/exporters/STLExporter.js";
+import { bakePose } from "./rig.js";
 
-/** A standalone copy of the body mesh for export (not the one in the scene). */
+/**
+ * A standalone copy of the body mesh for export (not the one in the scene); a skinned body is
+ * exported as posed on screen (its pose baked into the vertices).
+ */
 function exportMesh(body, scale) {
-  const mesh = new THREE.Mesh(body.geometry.clone(), body.material);
+  const geometry = body.isSkinnedMesh ? bakePose(body) : body.geometry.clone();
+  const mesh = new THREE.Mesh(geometry, body.material);
   mesh.name = "bodyfit body";
   mesh.scale.setScalar(scale);
   mesh.updateMatrixWorld(true);

@@ -39,6 +39,9 @@ const ui = {
   focusCaption: $("focus-caption"),
   focusTitle: $("focus-title"),
   focusDescription: $("focus-description"),
+  pose: $("pose"),
+  vrmDialog: $("vrm-dialog"),
+  vrmForm: $("vrm-form"),
 };
 
 const state = createUserState();
@@ -280,6 +283,7 @@ function renderEditor() {
     input.checked = input.value === state.units;
   }
   ui.tapes.checked = state.tapes;
+  ui.pose.value = state.pose;
 }
 
 function updateUrl() {
@@ -353,6 +357,8 @@ function useModel(next) {
   page.measurementNames = [...model.measurementNames];
   lastShownSequence = engine.sequence; // answers for the previous model are stale
   editor.setModel(model.measurements);
+  viewer?.setRig(model.rig ?? null);
+  ui.pose.disabled = !model.rig;
 }
 
 // ---- start -----------------------------------------------------------------------------------
@@ -377,6 +383,7 @@ async function load() {
   if (link?.sex) state.sex = link.sex;
   if (link?.units) state.units = link.units;
   if (link?.tapes !== undefined) state.tapes = link.tapes;
+  if (link?.pose) state.pose = link.pose;
   const loadingModel = engine.model(state.sex); // the worker downloads it beside its wasm
   engine.start().then(
     () => mark(page, "worker"),
@@ -389,6 +396,7 @@ async function load() {
   viewer ??= await createViewer();
   mark(page, "viewer");
   viewer.warmUp(); // the worker loads the model meanwhile, without this thread
+  viewer.setPose(state.pose);
   useModel(await loadingModel);
   mark(page, "model");
   if (!(link?.measurements && applyMeasurements(link.measurements, "link"))) {
@@ -450,6 +458,12 @@ async function exportAs(kind) {
     if (kind === "glb") download(await exportGlb(viewer.mesh), `${base}.glb`);
     if (kind === "obj") download(exportObj(viewer.mesh), `${base}.obj`);
     if (kind === "stl") download(exportStl(viewer.mesh), `${base}.stl`);
+    if (kind === "rigged-glb" && rigged()) {
+      const { exportRiggedGlb } = await import("./rig_export.js");
+      const glb = await exportRiggedGlb(lastResult, model.rig, lastResult.joints);
+      download(new Blob([glb], { type: "model/gltf-binary" }), `${base}-rigged.glb`);
+    }
+    if (kind === "vrm" && rigged()) ui.vrmDialog.showModal();
     if (kind === "json") {
       const { requested, achieved, predicted } = lastResult;
       download(
@@ -459,6 +473,39 @@ async function exportAs(kind) {
     }
   } catch (err) {
     notices.show(`The ${kind.toUpperCase()} export failed: ${err.message}`);
+  }
+}
+
+function rigged() {
+  if (model?.rig && lastResult?.joints) return true;
+  notices.show("This model has no skeleton: rigged exports need a model with a rig.");
+  return false;
+}
+
+/** The export dialog's answers as VRM meta fields (rig_export.js vrmMeta checks them). */
+function vrmMetaFromForm(form) {
+  const data = new FormData(form);
+  const meta = { name: data.get("name"), authors: [data.get("authors")] };
+  for (const field of ["avatarPermission", "commercialUsage", "creditNotation", "modification"])
+    meta[field] = data.get(field);
+  for (const field of [
+    "allowRedistribution",
+    "allowExcessivelyViolentUsage",
+    "allowExcessivelySexualUsage",
+    "allowPoliticalOrReligiousUsage",
+    "allowAntisocialOrHateUsage",
+  ])
+    meta[field] = data.get(field) === "on";
+  return meta;
+}
+
+async function exportVrmFile(meta) {
+  try {
+    const { exportVrm } = await import("./rig_export.js");
+    const vrm = await exportVrm(lastResult, model.rig, lastResult.joints, meta);
+    download(new Blob([vrm], { type: "model/gltf-binary" }), `bodyfit-${state.sex}.vrm`);
+  } catch (err) {
+    notices.show(`The VRM export failed: ${err.message}`);
   }
 }
 
@@ -504,6 +551,15 @@ function wireControls() {
     showTapes();
     updateUrl();
   });
+  ui.pose.addEventListener("change", () => {
+    state.pose = ui.pose.value;
+    viewer?.setPose(state.pose);
+    updateUrl();
+  });
+  ui.vrmForm.addEventListener("submit", (event) => {
+    if (event.submitter?.value !== "export") return;
+    exportVrmFile(vrmMetaFromForm(ui.vrmForm));
+  });
   for (const button of document.querySelectorAll("[data-view]")) {
     button.addEventListener("click", () => viewer?.setView(button.dataset.view));
   }
@@ -525,6 +581,10 @@ function wireControls() {
     if (!link || !model) return;
     if (link.units) state.units = link.units;
     if (link.tapes !== undefined) state.tapes = link.tapes;
+    if (link.pose) {
+      state.pose = link.pose;
+      viewer?.setPose(state.pose);
+    }
     if (link.sex && link.sex !== state.sex) await switchSex(link.sex);
     if (link.measurements) applyMeasurements(link.measurements, "link");
     commit();

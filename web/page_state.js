@@ -11,6 +11,7 @@ export function createUserState() {
     sex: "female",
     units: "metric",
     tapes: true,
+    pose: "rest", // rig.js kPoses; measurements are always taken on the rest pose
     values: {}, // model units (mm, kg), for every measurement the user has set
     included: new Set(), // the ones sent to the estimator
     focused: null,

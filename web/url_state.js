@@ -7,13 +7,15 @@ import { quantise } from "./measurements.js";
 
 const kSexes = ["female", "male"];
 const kUnits = ["metric", "imperial"];
+const kPoseIds = ["rest", "tpose", "relaxed", "walk"]; // rig.js kPoses
 
 /** State → fragment text (with its leading '#'). Included measurements only, in model order. */
-export function encodeState({ sex, units, tapes, values, included }, order) {
+export function encodeState({ sex, units, tapes, values, included, pose }, order) {
   const pairs = order
     .filter((name) => included.has(name) && Number.isFinite(values[name]))
     .map((name) => `${name}:${quantise(values[name], name)}`);
   const params = new URLSearchParams({ sex, units, tapes: tapes ? "1" : "0" });
+  if (pose && pose !== "rest") params.set("pose", pose);
   // Commas and colons stay readable: URLSearchParams would percent-encode them.
   return `#${params.toString()}&m=${pairs.join(",")}`;
 }
@@ -40,6 +42,11 @@ export function decodeState(hash) {
   }
   const tapes = params.get("tapes");
   if (tapes !== null) state.tapes = tapes !== "0";
+  const pose = params.get("pose");
+  if (pose !== null) {
+    if (kPoseIds.includes(pose)) state.pose = pose;
+    else state.problems.push(`pose "${pose}"`);
+  }
   const m = params.get("m");
   if (m !== null) {
     state.measurements = {};

@@ -5,6 +5,7 @@
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 import { TapeLines } from "./tape_lines.js";
+import { addSkinAttributes, applyPose, buildSkeleton } from "./rig.js";
 
 export const kBackgroundColor = 0xe9ecef;
 export const kBodyColor = 0xd9a98c;
@@ -152,7 +153,7 @@ export class Viewer {
    * objects, no flicker); otherwise a new geometry replaces the old one, which is disposed. The
    * camera is framed on the first body, or when `frame`.
    */
-  setBody({ positions, normals, indices }, { frame = !this.hasBody } = {}) {
+  setBody({ positions, normals, indices, joints }, { frame = !this.hasBody } = {}) {
     this.hasBody = true;
     const current = this.mesh.geometry;
     const sameTopology =
@@ -175,9 +176,53 @@ export class Viewer {
       this.mesh.geometry.dispose();
       this.mesh.geometry = geometry;
     }
+    if (this.rig && joints) this.placeSkeleton(joints);
     if (this.contactShadow) fitContactShadow(this.contactShadow, this.mesh.geometry.boundingBox);
     if (frame) this.frameToFit(kViews.default);
     this.render();
+  }
+
+  /** The model's rig (Model.rig, or null): later bodies with joints are shown skinned. */
+  setRig(rig) {
+    if (rig !== this.rig && this.mesh.geometry.attributes.skinIndex) {
+      this.mesh.geometry.deleteAttribute("skinIndex");
+      this.mesh.geometry.deleteAttribute("skinWeight");
+    }
+    this.rig = rig;
+  }
+
+  /**
+   * Shows the body in pose `name` (rig.js kPoses). Only bone rotations change, so the switch
+   * costs one frame. Tape lines are measured on the rest pose and shown only in it.
+   */
+  setPose(name) {
+    this.pose = name;
+    if (this.mesh.isSkinnedMesh) applyPose(this.mesh.skeleton, name);
+    this.tapes.group.visible = !this.mesh.isSkinnedMesh || name === "rest";
+    this.render();
+  }
+
+  /** Binds the body (a SkinnedMesh from the first rigged body on) to a skeleton on `joints`. */
+  placeSkeleton(joints) {
+    if (!this.mesh.isSkinnedMesh) {
+      const skinned = new THREE.SkinnedMesh(this.mesh.geometry, this.material);
+      skinned.name = "body";
+      skinned.castShadow = true;
+      skinned.frustumCulled = false; // posed, the body leaves its rest bounds
+      this.scene.remove(this.mesh);
+      this.scene.add(skinned);
+      this.mesh = skinned;
+    }
+    const geometry = this.mesh.geometry;
+    if (!geometry.attributes.skinIndex) addSkinAttributes(geometry, this.rig);
+    if (this.rootBone) this.mesh.remove(this.rootBone);
+    this.mesh.skeleton?.dispose();
+    const { skeleton, root } = buildSkeleton(this.rig, joints);
+    this.rootBone = root;
+    this.mesh.add(root);
+    this.mesh.updateMatrixWorld(true);
+    this.mesh.bind(skeleton);
+    this.setPose(this.pose ?? "rest");
   }
 
   /**

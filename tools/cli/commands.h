@@ -37,6 +37,7 @@ int runBuildModels(const Args& args);
 int runTrain(const Args& args);
 int runModelInfo(const Args& args);
 int runPopulation(const Args& args);
+int runRigModel(const Args& args);
 
 // A JSON object {name: value} of measurements (mm; body_mass in kg).
 Result<MeasurementValues> readMeasurements(const std::string& path);

@@ -51,8 +51,19 @@ class Model {
     this.components = info.components;
     this.faces = info.faces;
     this.#faces = info.faces.slice();
+    // The skeleton (docs/rigging.md): bone names (VRM humanoid), parents, skin (4 per vertex), or
+    // null for a model file without a rig.
+    this.rig = info.rig
+      ? Object.freeze({
+          bones: Object.freeze(info.rig.bones),
+          parents: Object.freeze(info.rig.parents),
+          skinJoints: info.rig.skinJoints,
+          skinWeights: info.rig.skinWeights,
+        })
+      : null;
     this.meanBody = {
       positions: info.meanPositions,
+      joints: info.rig ? info.rig.meanJoints : null,
       indices: info.faces.slice(),
       normals: info.meanNormals,
       vertexCount: info.vertexCount,
@@ -74,6 +85,7 @@ class Model {
     const raw = unwrap(this.#handle._estimate(names, values, stages, explain, timeBudgetMs));
     return {
       positions: raw.positions,
+      joints: raw.joints,
       indices: this.#faces.slice(),
       normals: raw.normals,
       vertexCount: this.vertexCount,
@@ -88,6 +100,18 @@ class Model {
       converged: raw.converged,
       iterations: raw.iterations,
     };
+  }
+
+  /** The rig's joints (Float32Array xyz, mm) of a body of this model's topology. */
+  joints(positions) {
+    if (this.#handle === null)
+      throw new BodyfitError("InvalidArgument", "this model has been disposed");
+    if (!(positions instanceof Float32Array))
+      throw new BodyfitError(
+        "InvalidArgument",
+        "joints(positions): positions must be a Float32Array",
+      );
+    return unwrap(this.#handle._joints(positions)).joints;
   }
 
   /** The model's sizing model (size recommendation; sizing.js): a Sizing to dispose. */

@@ -23,8 +23,18 @@ function modelInfo(model) {
     triangleCount,
     faces: model.faces.slice(),
     components,
+    rig: model.rig
+      ? {
+          ...model.rig,
+          bones: [...model.rig.bones],
+          parents: [...model.rig.parents],
+          skinJoints: model.rig.skinJoints.slice(),
+          skinWeights: model.rig.skinWeights.slice(),
+        }
+      : null,
     meanBody: {
       ...model.meanBody,
+      joints: model.meanBody.joints ? model.meanBody.joints.slice() : null,
       positions: model.meanBody.positions.slice(),
       indices: model.meanBody.indices.slice(),
       normals: model.meanBody.normals.slice(),

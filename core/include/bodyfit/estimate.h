@@ -76,6 +76,9 @@ struct StageTiming {
 
 struct Estimate {
   Mesh mesh;
+  // The skeleton's joints on `mesh` (bodyfit/rig.h: x, y, z per bone of model.rig(), mm); empty
+  // when the model has no rig.
+  std::vector<float> joints;
   MeasurementValues requested;
   MeasurementValues achieved;                   // every measurement, measured on `mesh`
   std::map<std::string, Prediction> predicted;  // measurements not given: conditional mean ± SD

@@ -32,16 +32,25 @@
 //   joint_mean       f64 [K + M]
 //   joint_covariance f64 [K + M, K + M]  (row-major)
 //   regression       f64 [K, M + 1]      (row-major; last column is the intercept)
+// Optional (bodyfit/rig.h), present iff the header has "rig" {version, bones [J names], parents
+// [J], taps K}; a file without them loads as before, one with a rig version this build does not
+// know is ModelVersion:
+//   rig_tap_vertices u32 [J, K]
+//   rig_tap_weights  f32 [J, K]
+//   rig_skin_joints  u8  [V, 4]
+//   rig_skin_weights u8  [V, 4]
 #pragma once
 
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "bodyfit/measure.h"
 #include "bodyfit/mesh.h"
+#include "bodyfit/rig.h"
 #include "bodyfit/status.h"
 
 namespace bodyfit {
@@ -76,6 +85,7 @@ class ShapeModel {
     std::vector<uint32_t> testIndices;  // held-out bodies: indices into the trainer's input
     std::vector<std::string> testIds;   // and their names (same length)
     std::string provenanceJson = "{}";  // a JSON object: sources, licences, seeds, tool version
+    std::optional<Rig> rig;             // skeleton, joint regressor, skin weights (optional)
   };
 
   // InvalidArgument naming the first inconsistency: sizes that disagree with V / K / M, face
@@ -114,6 +124,10 @@ class ShapeModel {
   const std::vector<std::string>& testIds() const { return parts_.testIds; }
   // Compact JSON text of the provenance object.
   const std::string& provenanceJson() const { return parts_.provenanceJson; }
+  // The rig, or null for a model without one.
+  const Rig* rig() const { return parts_.rig ? &*parts_.rig : nullptr; }
+  // The same model with `rig` added or replaced (InvalidArgument when it does not fit V).
+  Result<ShapeModel> withRig(Rig rig) const;
 
   // The mean body μ with the template's faces (a valid template for Measurer::create).
   Mesh meanMesh() const;

@@ -383,6 +383,11 @@ std::vector<RefineTarget> withoutUnmet(const Estimator::Impl& impl, const Refine
 
 }  // namespace
 
+namespace {
+Result<Estimate> estimatePasses(const Estimator::Impl& impl, const MeasurementValues& measurements,
+                                const EstimateOptions& options, const Tuning& tuning);
+}  // namespace
+
 Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
                                      const EstimateOptions& options) const {
   return estimate(measurements, options, Tuning());
@@ -408,7 +413,15 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
  */
 Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
                                      const EstimateOptions& options, const Tuning& tuning) const {
-  const Impl& impl = *impl_;
+  BODYFIT_ASSIGN_OR_RETURN(Estimate out, estimatePasses(*impl_, measurements, options, tuning));
+  if (const Rig* rig = impl_->model.rig()) out.joints = regressJoints(*rig, out.mesh.positions);
+  return out;
+}
+
+namespace {
+
+Result<Estimate> estimatePasses(const Estimator::Impl& impl, const MeasurementValues& measurements,
+                                const EstimateOptions& options, const Tuning& tuning) {
   const Clock::time_point start = Clock::now();
   BODYFIT_ASSIGN_OR_RETURN(const Requests r, readRequests(impl.model, measurements));
   std::vector<RefineTarget> targets;
@@ -507,5 +520,7 @@ Result<Estimate> Estimator::estimate(const MeasurementValues& measurements,
   }
   return kept;
 }
+
+}  // namespace
 
 }  // namespace bodyfit

@@ -60,7 +60,7 @@ std::size_t align4(std::size_t n) { return (n + 3) & ~std::size_t{3}; }
   return worst;
 }
 
-enum class Dtype { kF32, kF64, kU32, kI16 };
+enum class Dtype { kF32, kF64, kU32, kI16, kU8 };
 struct DtypeInfo {
   Dtype dtype;
   const char* name;
@@ -69,7 +69,8 @@ struct DtypeInfo {
 constexpr DtypeInfo kDtypes[] = {{Dtype::kF32, "f32", 4},
                                  {Dtype::kF64, "f64", 8},
                                  {Dtype::kU32, "u32", 4},
-                                 {Dtype::kI16, "i16", 2}};
+                                 {Dtype::kI16, "i16", 2},
+                                 {Dtype::kU8, "u8", 1}};
 
 const DtypeInfo& info(Dtype d) {
   for (const DtypeInfo& i : kDtypes)
@@ -334,9 +335,9 @@ Result<FileLayout> readLayout(const uint8_t* data, std::size_t size) {
   return layout;
 }
 
-// The sizes the header gives: V, T, K and M.
+// The sizes the header gives: V, T, K and M (and the rig's J bones and taps, 0 without a rig).
 struct Dimensions {
-  uint64_t v = 0, t = 0, k = 0, m = 0;
+  uint64_t v = 0, t = 0, k = 0, m = 0, bones = 0, taps = 0;
   std::string text() const {
     return "V = " + std::to_string(v) + ", T = " + std::to_string(t) +
            ", K = " + std::to_string(k) + ", M = " + std::to_string(m);
@@ -405,6 +406,40 @@ Status readTestSplit(const Header& h, ShapeModel::Parts& p) {
   return Status::ok();
 }
 
+// The optional "rig" header object: bone names, parents and the regressor's taps per joint.
+Status readRigHeader(const Header& h, Dimensions& d, ShapeModel::Parts& p) {
+  const ordered_json* rigJson = h.find("rig");
+  if (!rigJson) return Status::ok();
+  if (!rigJson->is_object()) return formatError("header field 'rig' must be an object");
+  const Header r(*rigJson, "rig");
+  uint64_t version = 0, taps = 0;
+  BODYFIT_RETURN_IF_ERROR(r.count("version", version));
+  if (version != kRigVersion)
+    return Status(ErrorCode::kModelVersion, "shape model: rig version " + std::to_string(version) +
+                                                ", this build reads " +
+                                                std::to_string(kRigVersion));
+  BODYFIT_RETURN_IF_ERROR(r.count("taps", taps, 1u << 16));
+  const ordered_json *bones = nullptr, *parents = nullptr;
+  BODYFIT_RETURN_IF_ERROR(r.array("bones", bones));
+  BODYFIT_RETURN_IF_ERROR(r.array("parents", parents));
+  if (bones->empty() || bones->size() > 255 || parents->size() != bones->size())
+    return formatError("rig must list 1 to 255 bones and one parent per bone");
+  Rig rig;
+  rig.taps = static_cast<uint32_t>(taps);
+  for (std::size_t b = 0; b < bones->size(); ++b) {
+    const ordered_json &name = (*bones)[b], &parent = (*parents)[b];
+    if (!name.is_string()) return formatError("rig bones must be strings");
+    if (!parent.is_number_integer() || parent.get<int64_t>() < -1 || parent.get<int64_t>() > 255)
+      return formatError("rig parents must be integers in [-1, 255]");
+    rig.boneNames.push_back(name.get<std::string>());
+    rig.parents.push_back(static_cast<int32_t>(parent.get<int64_t>()));
+  }
+  d.bones = bones->size();
+  d.taps = taps;
+  p.rig = std::move(rig);
+  return Status::ok();
+}
+
 // Every header field but the definitions (read once the arrays are known to fit them).
 Status readHeaderFields(const Header& h, Dimensions& d, std::vector<std::string>& names,
                         ShapeModel::Parts& p) {
@@ -419,7 +454,7 @@ Status readHeaderFields(const Header& h, Dimensions& d, std::vector<std::string>
   const ordered_json* provenance = nullptr;
   BODYFIT_RETURN_IF_ERROR(h.object("provenance", provenance));
   p.provenanceJson = dumpSafe(*provenance);
-  return Status::ok();
+  return readRigHeader(h, d, p);
 }
 
 const InArray* findArray(const std::vector<InArray>& arrays, const char* name) {
@@ -445,6 +480,11 @@ Result<const InArray*> checkArrays(const std::vector<InArray>& arrays, const Dim
   };
   if (basis->dtype == Dtype::kI16)
     expected.insert(expected.begin() + 3, {"basis_scale", Dtype::kF32, {k}});
+  if (d.bones > 0)
+    expected.insert(expected.end(), {{"rig_tap_vertices", Dtype::kU32, {d.bones, d.taps}},
+                                     {"rig_tap_weights", Dtype::kF32, {d.bones, d.taps}},
+                                     {"rig_skin_joints", Dtype::kU8, {v, kSkinInfluences}},
+                                     {"rig_skin_weights", Dtype::kU8, {v, kSkinInfluences}}});
   for (const InArray& a : arrays) {
     bool knownName = false;
     for (const Expected& e : expected) knownName |= a.name == e.name;
@@ -513,6 +553,12 @@ Status readArrays(const FileLayout& layout, const InArray& basis, const Dimensio
   BODYFIT_RETURN_IF_ERROR(readF64Matrix(section, array("regression"), k, m + 1, p.regression));
   p.variances = variances.col(0);
   p.jointMean = jointMean.col(0);
+  if (p.rig) {  // its consistency is checked with the whole model's (rigInconsistency)
+    BODYFIT_RETURN_IF_ERROR(readAs(section, array("rig_tap_vertices"), p.rig->tapVertices));
+    BODYFIT_RETURN_IF_ERROR(readAs(section, array("rig_tap_weights"), p.rig->tapWeights));
+    BODYFIT_RETURN_IF_ERROR(readAs(section, array("rig_skin_joints"), p.rig->skinJoints));
+    BODYFIT_RETURN_IF_ERROR(readAs(section, array("rig_skin_weights"), p.rig->skinWeights));
+  }
   return Status::ok();
 }
 
@@ -548,6 +594,11 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   h["regression"] = {{"ridge_lambda", p.ridgeLambda}, {"standardised", true}};
   h["test_split"] = {{"indices", p.testIndices}, {"ids", p.testIds}};
   h["provenance"] = ordered_json::parse(p.provenanceJson, nullptr, false);
+  if (p.rig)
+    h["rig"] = {{"version", kRigVersion},
+                {"bones", p.rig->boneNames},
+                {"parents", p.rig->parents},
+                {"taps", p.rig->taps}};
 
   std::vector<OutArray> arrays;
   arrays.push_back(makeArray("faces", Dtype::kU32, {t, 3}, p.faces));
@@ -568,6 +619,15 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   arrays.push_back(
       makeArray("joint_covariance", Dtype::kF64, {k + m, k + m}, rowMajor(p.jointCovariance)));
   arrays.push_back(makeArray("regression", Dtype::kF64, {k, m + 1}, rowMajor(p.regression)));
+  if (const Rig* rig = p.rig ? &*p.rig : nullptr) {
+    const uint64_t j = rig->boneCount(), taps = rig->taps;
+    arrays.push_back(makeArray("rig_tap_vertices", Dtype::kU32, {j, taps}, rig->tapVertices));
+    arrays.push_back(makeArray("rig_tap_weights", Dtype::kF32, {j, taps}, rig->tapWeights));
+    arrays.push_back(
+        makeArray("rig_skin_joints", Dtype::kU8, {v, kSkinInfluences}, rig->skinJoints));
+    arrays.push_back(
+        makeArray("rig_skin_weights", Dtype::kU8, {v, kSkinInfluences}, rig->skinWeights));
+  }
 
   ordered_json table = ordered_json::array();
   std::size_t offset = 0;

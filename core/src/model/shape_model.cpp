@@ -79,7 +79,17 @@ std::string ShapeModel::inconsistency(const Parts& p) {
   if (static_cast<Eigen::Index>(p.trainingBodies) < k + 2)
     return "training bodies (" + std::to_string(p.trainingBodies) + ") fewer than K + 2";
   if (p.testIndices.size() != p.testIds.size()) return "test split indices and ids differ in count";
+  if (p.rig)
+    if (std::string why = rigInconsistency(*p.rig, p.vertexCount); !why.empty()) return why;
   return "";
+}
+
+Result<ShapeModel> ShapeModel::withRig(Rig rig) const {
+  if (std::string why = rigInconsistency(rig, parts_.vertexCount); !why.empty())
+    return Status(ErrorCode::kInvalidArgument, "shape model: " + why);
+  ShapeModel model = *this;
+  model.parts_.rig = std::move(rig);
+  return model;
 }
 
 Result<ShapeModel> ShapeModel::fromParts(Parts parts) {
