@@ -37,7 +37,8 @@ Result<MeasurementValues> readMeasurements(const std::string& path) {
 
 namespace {
 
-ordered_json reportJson(const Estimate& e) {
+// `rig` null for a model without one: then no "joints" entry.
+ordered_json reportJson(const Estimate& e, const Rig* rig = nullptr) {
   ordered_json r;
   r["requested"] = e.requested;
   r["achieved"] = e.achieved;
@@ -52,6 +53,12 @@ ordered_json reportJson(const Estimate& e) {
   r["iterations"] = {{"pca", e.pcaIterations}, {"full", e.refineIterations}};
   r["converged"] = e.converged;
   r["warnings"] = e.warnings;
+  if (rig && e.joints.size() == 3 * rig->boneCount()) {
+    ordered_json joints = ordered_json::object();  // bone → [x, y, z] mm, the skeleton's order
+    for (std::size_t b = 0; b < rig->boneCount(); ++b)
+      joints[rig->boneNames[b]] = {e.joints[3 * b], e.joints[3 * b + 1], e.joints[3 * b + 2]};
+    r["joints_mm"] = joints;
+  }
   return r;
 }
 
@@ -185,7 +192,7 @@ int runEstimate(const Args& args) {
   if (!e.isOk()) return fail(args.command, e.status());
   if (Status s = writeMesh(args.get("out"), e.value().mesh, "bodyfit estimate"); !s.isOk())
     return fail(args.command, s);
-  const std::string report = reportJson(e.value()).dump(2);
+  const std::string report = reportJson(e.value(), estimator.value().model().rig()).dump(2);
   if (args.has("report")) {
     if (Status s = io::writeTextFile(args.get("report"), report + "\n"); !s.isOk())
       return fail(args.command, s);
