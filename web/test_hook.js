@@ -13,6 +13,9 @@ export function installTestHook(status, from) {
     get rendering() {
       return from.viewer()?.rendering ?? null; // software or GPU, shadow kind, frames drawn
     },
+    get pose() {
+      return from.viewer()?.poseState ?? null; // name, skinned, left hand joint, tapes shown
+    },
     measurementInfo: () => from.model()?.measurements.map((m) => ({ ...m })) ?? [],
     units: () => from.state.units,
     included: () => [...from.state.included],

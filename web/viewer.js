@@ -202,6 +202,18 @@ export class Viewer {
     this.render();
   }
 
+  /** The pose on screen, for the page's tests: its name, skinned or not, the left hand joint. */
+  get poseState() {
+    const hand = this.mesh.skeleton?.bones.find((b) => b.name === "leftHand");
+    const p = hand?.getWorldPosition(new THREE.Vector3());
+    return {
+      name: this.pose ?? "rest",
+      skinned: Boolean(this.mesh.isSkinnedMesh),
+      leftHand: p ? [p.x, p.y, p.z] : null,
+      tapesShown: this.tapes.group.visible,
+    };
+  }
+
   /** Binds the body (a SkinnedMesh from the first rigged body on) to a skeleton on `joints`. */
   placeSkeleton(joints) {
     if (!this.mesh.isSkinnedMesh) {
