@@ -11,12 +11,13 @@ import { MeasurementEditor } from "./editor.js";
 import { Engine } from "./engine.js";
 import { kPresets, kDefaultPreset, presetValues } from "./presets.js";
 import { encodeState, decodeState } from "./url_state.js";
-import { labelOf, rangeOf, quantise, acceptMeasurements } from "./measurements.js";
+import { labelOf, rangeOf, quantise, quantiseWithin, acceptMeasurements } from "./measurements.js";
 import { NoticePanel } from "./notice_panel.js";
 import { copyText } from "./clipboard.js";
 import { measurementsJson, parseMeasurementsJson, download } from "./measurements_file.js";
 import { createUserState, createPageStatus, recordTiming, mark } from "./page_state.js";
 import { installTestHook } from "./test_hook.js";
+import { turnView, zoomView } from "./view_steps.js";
 
 const $ = (id) => document.getElementById(id);
 const ui = {
@@ -75,7 +76,7 @@ const notices = new NoticePanel(
 
 const editor = new MeasurementEditor(ui.editor, {
   onValue(name, value, phase) {
-    state.values[name] = quantise(value, name);
+    state.values[name] = quantiseWithin(value, name, rangeOf(measurementOf(name)));
     state.included.add(name);
     if (phase === "drag") scheduleLinear();
     else commit();
@@ -85,8 +86,7 @@ const editor = new MeasurementEditor(ui.editor, {
       // It starts where the model predicted it, so including it does not move the body.
       let value = lastResult?.predicted?.[name]?.mean ?? state.values[name];
       if (!Number.isFinite(value)) value = measurementOf(name).populationMean;
-      const { min, max } = rangeOf(measurementOf(name));
-      state.values[name] = quantise(Math.min(max, Math.max(min, value)), name);
+      state.values[name] = quantiseWithin(value, name, rangeOf(measurementOf(name)));
       state.included.add(name);
     } else {
       state.included.delete(name);
@@ -342,7 +342,7 @@ async function switchSex(sex) {
     const { min, max } = rangeOf(measurementOf(name));
     const v = state.values[name];
     if (v < min || v > max) {
-      state.values[name] = quantise(Math.min(max, Math.max(min, v)), name);
+      state.values[name] = quantiseWithin(v, name, { min, max });
       clamped.push(labelOf(name));
     }
   }
@@ -562,6 +562,12 @@ function wireControls() {
   });
   for (const button of document.querySelectorAll("[data-view]")) {
     button.addEventListener("click", () => viewer?.setView(button.dataset.view));
+  }
+  for (const button of document.querySelectorAll("[data-turn]")) {
+    button.addEventListener("click", () => viewer && turnView(viewer, Number(button.dataset.turn)));
+  }
+  for (const button of document.querySelectorAll("[data-zoom]")) {
+    button.addEventListener("click", () => viewer && zoomView(viewer, Number(button.dataset.zoom)));
   }
   for (const button of document.querySelectorAll("[data-export]")) {
     button.addEventListener("click", () => exportAs(button.dataset.export));
