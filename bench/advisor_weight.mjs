@@ -6,7 +6,8 @@
 //     wasm + sizing file + chart; goal ≤ 150 KB gzip);
 //   on Lighthouse's Slow 4G profile (150 ms RTT, 1.6 Mbps down, 4× CPU slowdown, via CDP): the
 //     advisor ready after the click, the recommendation after submitting height and weight, and
-//     the body on screen after "See my body"; cold (empty cache) and warm.
+//     the body on screen after "See my body"; cold (empty cache) and warm. Height and weight are
+//     submitted 3 s after the questions show (a shopper's typing time).
 // Medians of --runs (default 5) fresh pages. `npm run build` first.
 //   node bench/advisor_weight.mjs [--runs N]
 import fs from "node:fs";
@@ -20,6 +21,7 @@ import { chromium } from "playwright-core";
 const kRoot = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "..");
 const kDist = path.join(kRoot, "dist");
 const kRuns = Number(process.argv[process.argv.indexOf("--runs") + 1]) || 5;
+const kTypingMs = 3000; // from the questions on screen to submitting height and weight
 const kTypes = {
   ".html": "text/html",
   ".js": "text/javascript",
@@ -107,8 +109,13 @@ async function run(context, base, { throttle, cdpOf }) {
   await root.locator('button[part="button"]').click();
   await root.locator('input[name="h-cm"]').waitFor({ timeout: 120_000 });
   const readyMs = Date.now() - t0;
+  await page.evaluate(() => (window.__perf.longest = 0));
   await root.locator('input[name="h-cm"]').fill("165");
   await root.locator('input[name="w-kg"]').fill("60");
+  // A shopper takes seconds to type two numbers; the advisor warms its engine up meanwhile (its
+  // longest task in that time is reported).
+  await page.waitForTimeout(kTypingMs);
+  const longestTyping = await page.evaluate(() => window.__perf.longest);
   // Submit → the next frame with the question or the size on it, timed in the page (the click
   // and the wait through the test driver would add its own round trips).
   const recommendMs = await page.evaluate(async () => {
@@ -146,6 +153,7 @@ async function run(context, base, { throttle, cdpOf }) {
     firstBytes: sum(beforeWire) + sum(firstWire),
     firstFiles: firstWire.map((w) => `${path.basename(w.url)} ${w.bytes}`),
     readyMs,
+    longestTyping,
     recommendMs,
     engineMs,
     bodyMs,
@@ -174,12 +182,19 @@ const launch = async () => {
   };
 };
 
+/** Lighthouse's Slow 4G CPU slowdown on a page (the network does not matter for a long task). */
+async function slowCpu(context, page) {
+  const cdp = await context.newCDPSession(page);
+  await cdp.send("Emulation.setCPUThrottlingRate", { rate: 4 });
+}
+
 /**
  * The embed's own longest task: the page loads with its script held back, settles, and then the
  * same script is added (as a tag manager would), so the page's own first layout is not counted.
  */
-async function embedOnly(context) {
+async function embedOnly(context, throttle) {
   const page = await context.newPage();
+  if (throttle) await slowCpu(context, page);
   let held = true;
   await page.route(/assets\/shop-[^/]*\.js$/, (route) => (held ? route.abort() : route.continue()));
   let src = null;
@@ -208,8 +223,9 @@ async function embedOnly(context) {
 }
 
 /** The same page with the embed's script blocked: what the shop page costs by itself. */
-async function baseline(context) {
+async function baseline(context, throttle) {
   const page = await context.newPage();
+  if (throttle) await slowCpu(context, page);
   await page.route(/assets\/shop-[^/]*\.js$/, (route) => route.abort());
   await page.addInitScript(() => {
     window.__longest = 0;
@@ -225,12 +241,14 @@ async function baseline(context) {
 }
 
 const results = { fast: [], cold: [], warm: [] };
-const baselines = [];
-const embedTasks = [];
+const baselines = { fast: [], slow: [] };
+const embedTasks = { fast: [], slow: [] };
 for (let i = 0; i < kRuns; i++) {
   let b = await launch();
-  baselines.push(await baseline(b.context));
-  embedTasks.push(await embedOnly(b.context));
+  baselines.fast.push(await baseline(b.context, false));
+  embedTasks.fast.push(await embedOnly(b.context, false));
+  baselines.slow.push(await baseline(b.context, true));
+  embedTasks.slow.push(await embedOnly(b.context, true));
   await b.close();
   b = await launch();
   results.fast.push(await run(b.context, base, {}));
@@ -250,7 +268,7 @@ console.log(
   `  before interaction: ${kb(m("fast", "beforeBytes"))} gzip (goal ≤ 10 KB) — ${first.beforeFiles.join(", ")}`,
 );
 console.log(
-  `  longest task before interaction: ${m("fast", "longest").toFixed(0)} ms unthrottled, ${m("cold", "longest").toFixed(0)} ms at 4× CPU (goal ≤ 50 ms; 0 = no task over 50 ms); the page without the embed: ${median(baselines).toFixed(0)} ms; the embed's own (its script added after the page settled): ${median(embedTasks).toFixed(0)} ms`,
+  `  longest task before interaction: ${m("fast", "longest").toFixed(0)} ms unthrottled, ${m("cold", "longest").toFixed(0)} ms at 4× CPU (goal ≤ 50 ms; 0 = no task over 50 ms); the page without the embed: ${median(baselines.fast).toFixed(0)} ms unthrottled, ${median(baselines.slow).toFixed(0)} ms at 4× CPU; the embed's own (its script added after the page settled): ${median(embedTasks.fast).toFixed(0)} ms unthrottled, ${median(embedTasks.slow).toFixed(0)} ms at 4× CPU`,
 );
 console.log(
   `  layout shift before interaction: ${m("fast", "shift").toFixed(4)} (goal 0); after opening the advisor: ${m("fast", "shiftAfterOpen").toFixed(4)}`,
@@ -264,6 +282,6 @@ for (const set of ["fast", "cold", "warm"]) {
     warm: "Slow 4G + 4× CPU, warm cache",
   }[set];
   console.log(
-    `  ${label}: advisor ready after the click ${m(set, "readyMs")} ms, recommendation on screen after submit ${m(set, "recommendMs").toFixed(0)} ms (the engine's call ${m(set, "engineMs").toFixed(0)} ms), body on screen after "See my body" ${m(set, "bodyMs")} ms`,
+    `  ${label}: advisor ready after the click ${m(set, "readyMs")} ms, longest task while typing (${kTypingMs / 1000} s) ${m(set, "longestTyping").toFixed(0)} ms, recommendation on screen after submit ${m(set, "recommendMs").toFixed(0)} ms (the engine's call ${m(set, "engineMs").toFixed(0)} ms), body on screen after "See my body" ${m(set, "bodyMs")} ms`,
   );
 }

@@ -63,14 +63,17 @@ target_link_options(bodyfit_wasm PRIVATE
 
 # The sizing-only module (bodyfit_sizing.mjs/.wasm): what the size advisor (src/advisor/) fetches
 # for a first recommendation — the sizing bindings and bodyfit_sizing, none of the mesh model,
-# measurer or estimator (a static link pulls in only what the bindings reach). -Os here: a
-# recommendation is a few thousand small matrix-vector products, not the estimator's hot loops, so
-# the bytes over the wire matter more than speed (docs/size-advisor.md has the figures).
-set(BODYFIT_SIZING_WASM_OPT "-Os" CACHE STRING "Optimisation level of the sizing-only module")
-# No SIMD: it saved nothing here (99.8 against 100.0 KB gzip) and the code has no hot loop.
-set(sizing_wasm_flags ${BODYFIT_SIZING_WASM_OPT} -fno-exceptions)
-# bodyfit_sizing's own sources again, compiled -Os (the library target is compiled -O3 for the
-# full module): LLVM's -O3 inlining copied the JSON parser into every caller.
+# measurer or estimator (a static link pulls in only what the bindings reach). -O2, not -Os: a
+# recommendation with ask-next runs its draw loop over ~7000 draws through Eigen, whose expression
+# templates only become tight loops when inlined (docs/toolchain.md: -Os made Eigen code far slower);
+# at -Os a recommendation took ~7x as long as in the full module, for 8 KB gzip saved
+# (docs/size-advisor.md has the figures).
+# A plain variable, not a cache entry: a build dir configured when this was -Os picks it up.
+set(sizing_wasm_opt -O2)
+# No -msimd128: at -O2 the recommendation already takes as long as in the full (SIMD) module.
+set(sizing_wasm_flags ${sizing_wasm_opt} -fno-exceptions)
+# bodyfit_sizing's own sources again, compiled at that level (the library target is compiled -O3
+# for the full module): LLVM's -O3 inlining copied the JSON parser into every caller.
 get_target_property(sizing_sources bodyfit_sizing SOURCES)
 list(FILTER sizing_sources EXCLUDE REGEX "from_shape_model")
 list(TRANSFORM sizing_sources PREPEND "${PROJECT_SOURCE_DIR}/core/")

@@ -43,6 +43,20 @@ export function sizingFor(sex) {
   return sizings.get(sex);
 }
 
+/**
+ * One throwaway recommendation (with ask-next) for a mid-range body. The first recommendation in
+ * a page pays for compiling the engine's wasm functions (the browser compiles them lazily, on
+ * first call, and optimises them later), and the fixed draws are made then; run while the shopper
+ * types, this takes that out of the submit.
+ */
+export function warmUp(sizing, chart) {
+  const mid = (name) => {
+    const m = sizing.measurements.find((x) => x.name === name);
+    return (m.min + m.max) / 2;
+  };
+  sizing.recommend(chart, { stature: mid("stature"), body_mass: mid("body_mass") });
+}
+
 /** The chart's text from its URL; AdvisorError 'ChartLoad' when it cannot be fetched. */
 export function fetchChart(url) {
   if (!url) return Promise.reject(new AdvisorError("ChartLoad", "no chart attribute", "chart"));

@@ -4,13 +4,13 @@
 // State lives in this object only; localStorage is written only after "remember me" (store.js).
 // Steps are rendered from state as HTML (small and rebuilt whole), so a live attribute change
 // re-renders the step the shopper is on without losing what they typed.
-import { AdvisorError, chartSex, fetchChart, sizingFor } from "./engine.js";
+import { AdvisorError, chartSex, fetchChart, sizingFor, warmUp } from "./engine.js";
 import { kPictures } from "./how_to_measure.js";
 import { messagesFor } from "./messages.js";
 import { kPanelStyle } from "./panel_style.js";
 import { forgetProfile, loadProfile, saveProfile } from "./store.js";
 import {
-  Formatter,
+  formatterFor,
   heightFromMm,
   heightToMm,
   lengthFromMm,
@@ -170,6 +170,7 @@ export class AdvisorPanel {
       else {
         this.state.step = "basics";
         this.#render();
+        this.#warmUp();
       }
     } catch (e) {
       if (token !== this.chartToken) return;
@@ -178,6 +179,21 @@ export class AdvisorPanel {
       );
     }
     void first;
+  }
+
+  /** Warms the engine and the locale's number formats up when the page is idle (engine.js). */
+  #warmUp() {
+    const chart = this.chart;
+    const idle = globalThis.requestIdleCallback ?? ((f) => setTimeout(f, 0));
+    idle(() => {
+      if (this.chart !== chart || this.state.rec) return;
+      formatterFor(this.locale);
+      try {
+        warmUp(chart.sizing, chart.chart);
+      } catch {
+        // Only a warm-up: a real recommendation reports any engine error itself.
+      }
+    });
   }
 
   #fail(error) {
@@ -267,7 +283,7 @@ export class AdvisorPanel {
   }
 
   #setText(values) {
-    const f = new Formatter(this.locale);
+    const f = formatterFor(this.locale);
     for (const [id, v] of Object.entries(values)) this.state.text[id] = f.two.format(v);
   }
 
@@ -315,7 +331,7 @@ export class AdvisorPanel {
   // ---- steps ---------------------------------------------------------------------------------
 
   #submitBasics() {
-    const f = new Formatter(this.locale);
+    const f = formatterFor(this.locale);
     const hField = this.state.heightUnit === "cm" ? "h-cm" : "h-ft";
     const wField = { kg: "w-kg", lb: "w-lb", stlb: "w-st" }[this.state.weightUnit];
     const stature = this.#heightMm();
@@ -332,7 +348,7 @@ export class AdvisorPanel {
 
   #submitAnswer() {
     const name = this.state.question;
-    const f = new Formatter(this.locale);
+    const f = formatterFor(this.locale);
     const value = lengthToMm(this.lengthUnit, this.#num("answer"));
     if (!this.#check(name, value, "answer", (mm) => f.length(this.lengthUnit, mm))) return;
     this.state.fieldError = null;
@@ -633,7 +649,7 @@ ${this.#errorLine()}
     const w = this.words;
     const s = this.state;
     const rec = s.rec;
-    const f = new Formatter(this.locale);
+    const f = formatterFor(this.locale);
     const unit = this.lengthUnit;
     const best = rec.sizes.find((x) => x.label === rec.best);
     const runner = rec.sizes.find((x) => x.label === rec.runnerUp);

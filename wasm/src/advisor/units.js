@@ -22,17 +22,32 @@ export function unitSystem(name) {
   return kUnitSystems[name] ?? kUnitSystems.metric;
 }
 
+// Intl.NumberFormat objects are slow to make (measured in Chromium: the submit's largest cost
+// besides the engine was making them afresh on every render), so each locale's are made once.
+const decimalSeparators = new Map();
+const formatters = new Map();
+
+function decimalSeparator(locale) {
+  if (!decimalSeparators.has(locale))
+    decimalSeparators.set(
+      locale,
+      new Intl.NumberFormat(locale).formatToParts(1.5).find((p) => p.type === "decimal")?.value ??
+        ".",
+    );
+  return decimalSeparators.get(locale);
+}
+
+/** The Formatter of a locale, made once per page. */
+export function formatterFor(locale) {
+  if (!formatters.has(locale)) formatters.set(locale, new Formatter(locale));
+  return formatters.get(locale);
+}
+
 /** Parses a number typed in the shopper's locale ("1,5" in German, "1.5" in English); NaN if not. */
 export function parseLocaleNumber(text, locale) {
   const s = String(text ?? "").trim();
   if (s === "") return NaN;
-  const decimal = new Intl.NumberFormat(locale)
-    .formatToParts(1.5)
-    .find((p) => p.type === "decimal");
-  const normalised = s
-    .replace(/\s/g, "")
-    .replace(decimal?.value ?? ".", ".")
-    .replace(",", ".");
+  const normalised = s.replace(/\s/g, "").replace(decimalSeparator(locale), ".").replace(",", ".");
   if (!/^[+-]?(\d+\.?\d*|\.\d+)$/.test(normalised)) return NaN;
   return Number(normalised);
 }
