@@ -188,6 +188,16 @@ async function slowCpu(context, page) {
   await cdp.send("Emulation.setCPUThrottlingRate", { rate: 4 });
 }
 
+/** Keeps the longest task the page has run in window.__longest (reset it to measure a stretch). */
+function observeLongestTask(page) {
+  return page.addInitScript(() => {
+    window.__longest = 0;
+    new PerformanceObserver((l) =>
+      l.getEntries().forEach((e) => (window.__longest = Math.max(window.__longest, e.duration))),
+    ).observe({ type: "longtask", buffered: true });
+  });
+}
+
 /**
  * The embed's own longest task: the page loads with its script held back, settles, and then the
  * same script is added (as a tag manager would), so the page's own first layout is not counted.
@@ -199,12 +209,7 @@ async function embedOnly(context, throttle) {
   await page.route(/assets\/shop-[^/]*\.js$/, (route) => (held ? route.abort() : route.continue()));
   let src = null;
   page.on("request", (r) => /assets\/shop-[^/]*\.js$/.test(r.url()) && (src ??= r.url()));
-  await page.addInitScript(() => {
-    window.__longest = 0;
-    new PerformanceObserver((l) =>
-      l.getEntries().forEach((e) => (window.__longest = Math.max(window.__longest, e.duration))),
-    ).observe({ type: "longtask", buffered: true });
-  });
+  await observeLongestTask(page);
   await page.goto(new URL("examples/shop.html", base).href, { waitUntil: "load" });
   await page.waitForTimeout(1000);
   held = false;
@@ -227,12 +232,7 @@ async function baseline(context, throttle) {
   const page = await context.newPage();
   if (throttle) await slowCpu(context, page);
   await page.route(/assets\/shop-[^/]*\.js$/, (route) => route.abort());
-  await page.addInitScript(() => {
-    window.__longest = 0;
-    new PerformanceObserver((l) =>
-      l.getEntries().forEach((e) => (window.__longest = Math.max(window.__longest, e.duration))),
-    ).observe({ type: "longtask", buffered: true });
-  });
+  await observeLongestTask(page);
   await page.goto(new URL("examples/shop.html", base).href, { waitUntil: "load" });
   await page.waitForTimeout(500);
   const longest = await page.evaluate(() => window.__longest);
