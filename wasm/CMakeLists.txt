@@ -48,18 +48,16 @@ target_compile_options(bodyfit_sizing PRIVATE ${wasm_flags})
 # page's first frame on 2 cores. Above 200 (Binaryen's size units; its default for other inlining
 # is 20) a function keeps its own body: 0.52-0.56 s; estimates unchanged (bench/wasm_bench.mjs).
 set(wasm_link_flags -sBINARYEN_EXTRA_PASSES=--one-caller-inline-max-function-size=200)
+# How both modules are linked: one ES module factory each, for browsers and workers, growing memory,
+# no file system, no assertions.
+set(module_link_flags --bind -sMODULARIZE=1 -sEXPORT_ES6=1 -sENVIRONMENT=web,worker
+    -sALLOW_MEMORY_GROWTH=1 -sFILESYSTEM=0 -sASSERTIONS=0)
 target_link_options(bodyfit_wasm PRIVATE
   ${wasm_flags}
   ${wasm_link_flags}
-  --bind
-  -sMODULARIZE=1
-  -sEXPORT_ES6=1
+  ${module_link_flags}
   -sEXPORT_NAME=createBodyfitModule
-  -sENVIRONMENT=web,worker
-  -sALLOW_MEMORY_GROWTH=1
-  -sMAXIMUM_MEMORY=2GB
-  -sFILESYSTEM=0
-  -sASSERTIONS=0)
+  -sMAXIMUM_MEMORY=2GB)
 
 # The sizing-only module (bodyfit_sizing.mjs/.wasm): what the size advisor (src/advisor/) fetches
 # for a first recommendation — the sizing bindings and bodyfit_sizing, none of the mesh model,
@@ -93,14 +91,8 @@ set_target_properties(bodyfit_sizing_wasm PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY "${BODYFIT_WASM_OUT_DIR}")
 target_link_options(bodyfit_sizing_wasm PRIVATE
   ${sizing_wasm_flags}
-  --bind
-  -sMODULARIZE=1
-  -sEXPORT_ES6=1
-  -sEXPORT_NAME=createBodyfitSizingModule
-  -sENVIRONMENT=web,worker
-  -sALLOW_MEMORY_GROWTH=1
-  -sFILESYSTEM=0
-  -sASSERTIONS=0)
+  ${module_link_flags}
+  -sEXPORT_NAME=createBodyfitSizingModule)
 # The sizing files ship in the package beside the module (dist/sizing/), where the advisor finds
 # them by URL; re-copied whenever data/sizing/ changes.
 foreach(sex female male)
