@@ -37,6 +37,13 @@ async function openShop({ viewport, beforeGoto } = {}) {
 const events = (page, type) =>
   page.evaluate((t) => window.__advisorEvents.filter((e) => !t || e.type === t), type);
 
+// The <dialog>'s "close" event is queued as a task after close(), so the element's own close event
+// arrives after the click or key that caused it has returned: wait for it rather than read at once.
+async function closeEvent(page) {
+  await page.waitForFunction(() => window.__advisorEvents.some((e) => e.type === "close"));
+  return (await events(page, "close")).at(-1);
+}
+
 function advisor(page, id) {
   const root = page.locator(`#${id}`);
   return {
@@ -151,7 +158,7 @@ test("facade → questions → recommendation → see my body, desktop, events, 
     .screenshot({ path: screenshotPath("advisor-desktop-5-body") });
 
   await a.root.locator('button[data-action="close"]').click();
-  const close = (await events(page, "close")).at(-1);
+  const close = await closeEvent(page);
   assert.deepEqual(close.detail, { size: other, reason: "button" });
   assert.match(await a.facade.textContent(), new RegExp(`Your size: ${other}`));
 
@@ -260,7 +267,7 @@ test("phone 390 × 844, keyboard only, German, ft + in and st + lb round trips",
   );
   assert.deepEqual(small, [], "targets under 24 px");
   await page.keyboard.press("Escape");
-  const close = (await events(page, "close")).at(-1);
+  const close = await closeEvent(page);
   assert.equal(close.detail.reason, "dismiss");
   assert.deepEqual(errors, []);
   await page.close();
