@@ -38,6 +38,7 @@ int runTrain(const Args& args);
 int runModelInfo(const Args& args);
 int runPackModel(const Args& args);
 int runPopulation(const Args& args);
+int runRigModel(const Args& args);
 
 // A JSON object {name: value} of measurements (mm; body_mass in kg).
 Result<MeasurementValues> readMeasurements(const std::string& path);

@@ -41,16 +41,25 @@
 //                    of consecutive components, each chunk the vertex codec's encoding of V
 //                    vertices holding the chunk's components' (x, y, z) values, zero-padded to a
 //                    multiple of 4 bytes
+// Optional (bodyfit/rig.h), present iff the header has "rig" {version, bones [J names], parents
+// [J], taps K}; a file without them loads as before, one with a rig version this build does not
+// know is ModelVersion:
+//   rig_tap_vertices u32 [J, K]
+//   rig_tap_weights  f32 [J, K]
+//   rig_skin_joints  u8  [V, 4]
+//   rig_skin_weights u8  [V, 4]
 #pragma once
 
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "bodyfit/measure.h"
 #include "bodyfit/mesh.h"
+#include "bodyfit/rig.h"
 #include "bodyfit/status.h"
 
 namespace bodyfit {
@@ -100,6 +109,7 @@ class ShapeModel {
     // kPacked: the basis step in mm per SD of each weight (its error over ±3 SD, 1,000 random
     // weight vectors, is tested ≤ 0.1 mm: tests/core/packed_model_test.cpp).
     double packedStepMm = kDefaultPackedStepMm;
+    std::optional<Rig> rig;             // skeleton, joint regressor, skin weights (optional)
   };
 
   // InvalidArgument naming the first inconsistency: sizes that disagree with V / K / M, face
@@ -158,6 +168,10 @@ class ShapeModel {
   const std::vector<std::string>& testIds() const { return parts_.testIds; }
   // Compact JSON text of the provenance object.
   const std::string& provenanceJson() const { return parts_.provenanceJson; }
+  // The rig, or null for a model without one.
+  const Rig* rig() const { return parts_.rig ? &*parts_.rig : nullptr; }
+  // The same model with `rig` added or replaced (InvalidArgument when it does not fit V).
+  Result<ShapeModel> withRig(Rig rig) const;
 
   // The mean body μ with the template's faces (a valid template for Measurer::create).
   Mesh meanMesh() const;
