@@ -15,6 +15,7 @@ add_library(bodyfit_core STATIC
   src/measure/contact_exempt.cpp
   src/model/shape_model.cpp
   src/model/model_file.cpp
+  src/model/basis_predictor.cpp
   src/model/conditional.cpp
   src/model/explain.cpp
   src/fit/refine.cpp

@@ -29,6 +29,7 @@ add_executable(bodyfit_tests
   core/default_models_test.cpp
   core/model_test.cpp
   core/packed_model_test.cpp
+  core/basis_predictor_test.cpp
   core/model_fuzz_corpus_test.cpp
   core/refine_test.cpp
   core/estimate_test.cpp

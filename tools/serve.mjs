@@ -138,7 +138,11 @@ function send(res, req, file, stats) {
     sendText(res, 404, "Not Found");
     return;
   }
-  const etag = `"${stats.size.toString(16)}-${Math.floor(stats.mtimeMs).toString(16)}"`;
+  const copy = precompressed(file, req.headers["accept-encoding"]);
+  // Each encoding is a different representation, so it has its own validator.
+  const etag = `"${stats.size.toString(16)}-${Math.floor(stats.mtimeMs).toString(16)}${
+    copy ? `-${copy.encoding}` : ""
+  }"`;
   const headers = {
     "Content-Type": mimeType(file),
     "Cache-Control": cacheControl(file),
@@ -151,7 +155,6 @@ function send(res, req, file, stats) {
     res.end();
     return;
   }
-  const copy = precompressed(file, req.headers["accept-encoding"]);
   if (copy) headers["Content-Encoding"] = copy.encoding;
   headers["Content-Length"] = (copy?.stats ?? stats).size;
   res.writeHead(200, headers);

@@ -365,8 +365,13 @@ TEST(ModelFile, PackedArraysAndChunksAreChecked) {
   auto basis = [](ModelFile& f) -> ordered_json& { return f.header["arrays"].back(); };
   expectError(with([](ModelFile& f) { f.header["arrays"][0]["encoding"]["codec"] = "zstd"; }),
               ErrorCode::kModelFormat, "array 'faces' has codec 'zstd'");
-  expectError(with([](ModelFile& f) { f.header["arrays"][0]["encoding"]["stride"] = 6; }),
+  expectError(with([](ModelFile& f) { f.header["arrays"][1]["encoding"]["stride"] = 6; }),
               ErrorCode::kModelFormat, "stride 6 must be a multiple of 4");
+  // The index codec codes triangles only: the mean's vertices are not for it.
+  expectError(with([](ModelFile& f) {
+                f.header["arrays"][1]["encoding"] = {{"codec", "meshopt-index-1"}};
+              }),
+              ErrorCode::kModelFormat, "array 'mean' has codec 'meshopt-index-1', which codes");
   expectError(with([](ModelFile& f) { f.header["arrays"][1]["encoding"]["stride"] = 512; }),
               ErrorCode::kModelFormat, "field 'stride' must be an integer in [0, 256]");
   expectError(with([&](ModelFile& f) { basis(f)["chunks"][0]["components"] = 0; }),
@@ -381,6 +386,8 @@ TEST(ModelFile, PackedArraysAndChunksAreChecked) {
               ErrorCode::kModelFormat, "packing field 'vertex_order' is 'index'");
   expectError(with([](ModelFile& f) { f.header.erase("packing"); }), ErrorCode::kModelFormat,
               "lacks the field 'packing'");
+  expectError(with([](ModelFile& f) { f.header["packing"]["basis_prediction"] = "none"; }),
+              ErrorCode::kModelFormat, "packing field 'basis_prediction' is 'none'");
   // A claim to decode to far more than its encoding can hold is refused before allocating.
   expectError(with([](ModelFile& f) {
                 f.header["template"]["triangles"] = 20000;

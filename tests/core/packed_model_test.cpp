@@ -126,14 +126,16 @@ TEST_P(PackedDefaultModel, IsSmallAndLeadingComponentsComeFirst) {
       ordered_json::parse(bytes.value().begin() + 16, bytes.value().begin() + 16 + headerBytes);
   std::vector<std::string> order;
   for (const auto& a : header["arrays"]) order.push_back(a["name"]);
-  EXPECT_EQ(order,
-            (std::vector<std::string>{"faces", "mean", "variances", "joint_mean",
-                                      "joint_covariance", "regression", "basis_scale", "basis"}));
+  EXPECT_EQ(order, (std::vector<std::string>{"faces", "mean", "variances", "joint_mean",
+                                             "joint_covariance", "regression", "rig_tap_vertices",
+                                             "rig_tap_weights", "rig_skin_joints",
+                                             "rig_skin_weights", "basis_scale", "basis"}));
   const auto& chunks = header["arrays"].back()["chunks"];
   ASSERT_GE(chunks.size(), 2u);
   EXPECT_EQ(chunks[0]["components"], 2);
-  // Raw (before gzip): today's int16 file was 3.51 MB.
-  EXPECT_LT(bytes.value().size(), 1'200'000u);
+  // Raw (before gzip; the sizes over the wire are bench/first_body.mjs's): the int16 file of
+  // format version 1 with the rig was 3.73 MB.
+  EXPECT_LT(bytes.value().size(), 1'350'000u);
 }
 
 // Every prefix ending at a chunk boundary: its model's linear bodies are the whole model's

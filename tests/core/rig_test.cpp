@@ -97,7 +97,10 @@ Rig tinyRig(std::size_t vertices) {
 // The default model without its rig, and with a small one: both round-trip; corruptions of the
 // section are typed errors naming it.
 TEST(RigFile, OptionalVersionedSection) {
-  const ShapeModel& model = defaultModel("female");
+  // Stored as int16, so that the section's arrays are raw bytes this test can change in place.
+  auto int16 = defaultModel("female").withBasisStorage(BasisStorage::kInt16);
+  ASSERT_TRUE(int16.isOk()) << int16.status().toString();
+  const ShapeModel& model = int16.value();
   auto plain = model.withRig(tinyRig(model.vertexCount()));
   ASSERT_TRUE(plain.isOk()) << plain.status().toString();
   const std::vector<uint8_t> bytes = plain.value().toBytes();
@@ -112,7 +115,8 @@ TEST(RigFile, OptionalVersionedSection) {
   uint32_t h = 0;
   std::memcpy(&h, bytes.data() + 12, 4);
   const json header = json::parse(bytes.begin() + 16, bytes.begin() + 16 + h);
-  const std::size_t start = (16 + h + 3) / 4 * 4;
+  // Format version 2: the padded header is followed by its own checksum, then the data.
+  const std::size_t start = (16 + h + 3) / 4 * 4 + 4;
   const std::vector<uint8_t> data(bytes.begin() + static_cast<long>(start), bytes.end() - 4);
   auto rebuild = [&](const json& hdr, const std::vector<uint8_t>& section) {
     const std::string text = hdr.dump();
@@ -122,6 +126,9 @@ TEST(RigFile, OptionalVersionedSection) {
                reinterpret_cast<const uint8_t*>(&n) + 4);
     out.insert(out.end(), text.begin(), text.end());
     while (out.size() % 4) out.push_back(0);
+    const uint32_t headerSum = fnv1a32(out.data(), out.size());
+    out.insert(out.end(), reinterpret_cast<const uint8_t*>(&headerSum),
+               reinterpret_cast<const uint8_t*>(&headerSum) + 4);
     out.insert(out.end(), section.begin(), section.end());
     const uint32_t sum = fnv1a32(out.data(), out.size());
     out.insert(out.end(), reinterpret_cast<const uint8_t*>(&sum),
@@ -150,12 +157,16 @@ TEST(RigFile, OptionalVersionedSection) {
   EXPECT_NE(parent.message().find("parent"), std::string::npos) << parent.toString();
 
   // Skin weights of vertex 0 summing to 254.
+  // (with the array's own checksum made to match).
   std::vector<uint8_t> badSkin = data;
-  std::size_t skinOffset = 0;
-  for (const json& a : header["arrays"])
-    if (a["name"] == "rig_skin_weights") skinOffset = a["offset"].get<std::size_t>();
-  badSkin[skinOffset] = 199;
-  const Status skin = load(rebuild(header, badSkin));
+  json badSkinHeader = header;
+  for (json& a : badSkinHeader["arrays"])
+    if (a["name"] == "rig_skin_weights") {
+      const std::size_t offset = a["offset"].get<std::size_t>();
+      badSkin[offset] = 199;
+      a["fnv1a32"] = fnv1a32(badSkin.data() + offset, a["bytes"].get<std::size_t>());
+    }
+  const Status skin = load(rebuild(badSkinHeader, badSkin));
   EXPECT_EQ(skin.code(), ErrorCode::kModelFormat);
   EXPECT_NE(skin.message().find("skin weights of vertex 0"), std::string::npos) << skin.toString();
 

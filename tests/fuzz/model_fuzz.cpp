@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "bodyfit/model.h"
+#include "bodyfit/rig.h"
 
 #ifndef BODYFIT_FUZZ_SEED_MAIN
 
@@ -88,6 +89,22 @@ MeasurementSet prismDefinitions(const Mesh& prism) {
 
 }  // namespace
 
+// A two-bone rig for the seed: taps in descending order (the writer sorts them), skin on both.
+bodyfit::Rig seedRig(std::size_t vertices) {
+  bodyfit::Rig rig;
+  rig.boneNames = {"hips", "spine"};
+  rig.parents = {-1, 0};
+  rig.taps = 2;
+  rig.tapVertices = {3, 1, 2, 0};
+  rig.tapWeights = {0.5f, 0.5f, 0.25f, 0.75f};
+  for (std::size_t v = 0; v < vertices; ++v) {
+    rig.skinJoints.insert(rig.skinJoints.end(), {0, 1, 0, 0});
+    rig.skinWeights.insert(rig.skinWeights.end(), {static_cast<uint8_t>(128 + v % 100),
+                                                   static_cast<uint8_t>(127 - v % 100), 0, 0});
+  }
+  return rig;
+}
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::fprintf(stderr, "usage: %s OUT_DIR\n", argv[0]);
@@ -116,7 +133,16 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", trained.status().toString().c_str());
       return 1;
     }
-    const std::vector<uint8_t> bytes = trained.value().model.toBytes();
+    ShapeModel model = std::move(trained).value().model;
+    if (storage == BasisStorage::kPacked) {  // with a rig, so its section is fuzzed too
+      auto rigged = model.withRig(seedRig(model.vertexCount()));
+      if (!rigged.isOk()) {
+        std::fprintf(stderr, "%s\n", rigged.status().toString().c_str());
+        return 1;
+      }
+      model = std::move(rigged).value();
+    }
+    const std::vector<uint8_t> bytes = model.toBytes();
     const std::string path = std::string(argv[1]) + "/prism_" +
                              (storage == BasisStorage::kInt16    ? "int16"
                               : storage == BasisStorage::kPacked ? "packed"

@@ -31,7 +31,8 @@ includes=(-I"$repo/core/include" -I"$repo/core/offline/include" -I"$repo/core/sr
           -isystem /usr/include/eigen3)
 # The loader and what it calls: everything fromBytes / toBytes / reconstruct reach.
 loader=(status.cpp geometry/mesh.cpp geometry/mesh_codec.cpp measure/measurement_set.cpp
-        model/shape_model.cpp model/model_file.cpp model/vertex_codec_meshopt.cpp)
+        model/shape_model.cpp model/model_file.cpp model/basis_predictor.cpp rig/rig.cpp
+        model/vertex_codec_meshopt.cpp)
 fuzzflags=(-std=c++17 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
            -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 
@@ -46,7 +47,7 @@ if (( seeds )); then
   echo "building the seed generator"
   objs=()
   # Training and what it calls (not the body basis: the seeds are prisms, not bodies).
-  for src in "$repo"/core/src/status.cpp "$repo"/core/src/{geometry,measure,model}/*.cpp \
+  for src in "$repo"/core/src/status.cpp "$repo"/core/src/{geometry,measure,model,rig}/*.cpp \
              "$repo/core/offline/src/train.cpp" "$repo/tests/core/test_meshes.cpp"; do
     out="$work/obj/seed_$(echo "${src#$repo/}" | tr / _).o"
     compile "$out" "$src" -std=c++17 -O2
@@ -102,9 +103,22 @@ cat > "$work/model.dict" <<'EOF'
 "\"basis_step_mm_per_sd\""
 "\"vertex_order\""
 "\"depth-first\""
+"\"basis_prediction\""
+"\"parallelogram-and-neighbour-mean\""
+"\"rig\""
+"\"version\""
+"\"bones\""
+"\"parents\""
+"\"taps\""
+"\"u8\""
+"\"rig_tap_vertices\""
+"\"rig_tap_weights\""
+"\"rig_skin_joints\""
+"\"rig_skin_weights\""
 "\"encoding\""
 "\"codec\""
 "\"meshopt-vertex-0\""
+"\"meshopt-index-1\""
 "\"stride\""
 "\"chunks\""
 "\"fnv1a32\""

@@ -47,6 +47,9 @@ export async function startBrowser({ dir = kDistDir, contextOptions = {} } = {})
     viewport: kViewport,
     deviceScaleFactor: 1,
     acceptDownloads: true,
+    // The build registers a service worker, and page.route cannot see the requests it makes:
+    // tests that fake the network block it; tests/web/offline.test.mjs allows it.
+    serviceWorkers: "block",
     ...contextOptions,
   });
   fs.mkdirSync(kResultsDir, { recursive: true });

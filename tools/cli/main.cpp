@@ -66,7 +66,7 @@ commands:
   pack-model --in MODEL --out MODEL [--basis-storage packed|int16|float32] [--step-mm S]
         rewrite a model file with another basis storage (default packed: per-component
         quantisation, meshoptimizer's vertex codec, leading components first; S the basis step
-        in mm per SD, default 0.00390625); reads format versions 1 and 2
+        in mm per SD, default 0.005); reads format versions 1 and 2
   model-info --model MODEL
         print what a model file holds as JSON: vertices, faces, components, training_bodies,
         explained_variance, measurements, population {names, mean, covariance}, provenance

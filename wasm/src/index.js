@@ -213,10 +213,11 @@ async function instantiate(options) {
   if (options.wasmBinary) moduleArgs.wasmBinary = asBytes(options.wasmBinary, "wasmBinary");
   else if (options.wasmUrl) moduleArgs.locateFile = () => String(options.wasmUrl);
   else if (isNode) moduleArgs.wasmBinary = await nodeWasmBinary();
-  // The model file's vertex codec is meshoptimizer's npm decoder, which the module calls back
+  // The model file's codecs are meshoptimizer's npm decoders, which the module calls back
   // (wasm/vertex_codec_js.cpp): both start together.
   const [raw] = await Promise.all([createBodyfitModule(moduleArgs), MeshoptDecoder.ready]);
   raw.meshoptDecodeVertexBuffer = MeshoptDecoder.decodeVertexBuffer;
+  raw.meshoptDecodeIndexBuffer = MeshoptDecoder.decodeIndexBuffer;
   return new Bodyfit(raw);
 }
 

@@ -76,11 +76,13 @@ inline constexpr double kPlausibleRangeSd = 4;
 // column for its own amplitude — one step in mm per standard deviation of its weight for all
 // (Parts::packedStepMm), so every component adds the same error over ±3 SD and a small one needs
 // few levels — and the mean to Parts::kPackedMeanStepMm, and entropy-codes them, and the faces,
-// with meshoptimizer's vertex codec along the template's vertex order (bodyfit/vertex_codec.h).
+// with meshoptimizer's vertex codec along a depth-first order of the template's vertices, the
+// basis after a mesh prediction (core/src/model/basis_predictor.h, bodyfit/vertex_codec.h).
 enum class BasisStorage { kFloat32, kInt16, kPacked };
-// kPacked's default basis step (mm per SD) and its mean's step (a power of two, so μ is exact in
-// float32 and double alike).
-inline constexpr double kDefaultPackedStepMm = 1.0 / 256;
+// kPacked's default basis step (mm per SD: the coarsest round step whose reconstruction error
+// stays within the budget tests/core/packed_model_test.cpp checks) and its mean's step (a power
+// of two, so μ is exact in float32 and double alike).
+inline constexpr double kDefaultPackedStepMm = 0.005;
 inline constexpr double kPackedMeanStepMm = 1.0 / 1024;
 
 class ShapeModel {
@@ -109,7 +111,7 @@ class ShapeModel {
     // kPacked: the basis step in mm per SD of each weight (its error over ±3 SD, 1,000 random
     // weight vectors, is tested ≤ 0.1 mm: tests/core/packed_model_test.cpp).
     double packedStepMm = kDefaultPackedStepMm;
-    std::optional<Rig> rig;             // skeleton, joint regressor, skin weights (optional)
+    std::optional<Rig> rig;  // skeleton, joint regressor, skin weights (optional)
   };
 
   // InvalidArgument naming the first inconsistency: sizes that disagree with V / K / M, face

@@ -7,11 +7,14 @@
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <numeric>
+#include <type_traits>
 
 #include "bodyfit/mesh_codec.h"
 #include "bodyfit/model.h"
 #include "bodyfit/vertex_codec.h"
 #include "io/byte_io.h"
+#include "model/basis_predictor.h"
 
 namespace bodyfit {
 namespace {
@@ -35,9 +38,12 @@ constexpr uint64_t kMaxCount = uint64_t{1} << 31;
 // bounds what a hostile table can make the reader allocate without refusing any real file.
 constexpr uint64_t kMaxExpansion = 256, kMaxExpansionSlack = 4096;
 constexpr const char* kVertexCodec = "meshopt-vertex-0";
+constexpr const char* kIndexCodec = "meshopt-index-1";  // triangles: u32 [T, 3]
 // Components per chunk of the packed basis: 2 × (x, y, z) int16 fill a 12-byte codec vertex with
 // no padding, and 19 chunks let a prefix of the file give a body early (the file's order).
 constexpr uint64_t kChunkComponents = 2;
+// The basis chunks' transform before the vertex codec (basis_predictor.h), named in the header.
+constexpr const char* kBasisPrediction = "parallelogram-and-neighbour-mean";
 
 Status formatError(const std::string& what) { return io::formatError(kFormat, what); }
 
@@ -79,12 +85,9 @@ struct DtypeInfo {
   const char* name;
   std::size_t size;
 };
-constexpr DtypeInfo kDtypes[] = {{Dtype::kF32, "f32", 4},
-                                 {Dtype::kF64, "f64", 8},
-                                 {Dtype::kU32, "u32", 4},
-                                 {Dtype::kI16, "i16", 2},
-                                 {Dtype::kI32, "i32", 4},
-                                 {Dtype::kU8, "u8", 1}};
+constexpr DtypeInfo kDtypes[] = {{Dtype::kF32, "f32", 4}, {Dtype::kF64, "f64", 8},
+                                 {Dtype::kU32, "u32", 4}, {Dtype::kI16, "i16", 2},
+                                 {Dtype::kI32, "i32", 4}, {Dtype::kU8, "u8", 1}};
 
 const DtypeInfo& info(Dtype d) {
   for (const DtypeInfo& i : kDtypes)
@@ -153,6 +156,7 @@ struct OutArray {
   std::vector<uint8_t> bytes;
   uint64_t stride = 0;
   std::vector<Chunk> chunks;
+  bool indexCodec = false;
 };
 
 template <typename T>
@@ -186,9 +190,10 @@ struct InArray {
   uint64_t count = 0, offset = 0, bytes = 0;
   uint32_t checksum = 0;
   uint64_t stride = 0;        // > 0: vertex-codec encoded, vertices of this many bytes
+  bool indexCodec = false;    // index-codec encoded triangles (then stride is 0)
   std::vector<Chunk> chunks;  // the packed basis's chunks (then stride is 0)
   bool unchecked = false;     // no checksum of its own (a version-1 file's; a partial basis)
-  bool encoded() const { return stride > 0 || !chunks.empty(); }
+  bool encoded() const { return stride > 0 || indexCodec || !chunks.empty(); }
 };
 
 // Typed header access: a missing or mistyped field is a ModelFormat error naming it.
@@ -257,9 +262,16 @@ Status parseEncoding(const ordered_json& entry, InArray& a) {
     const Header e(*encoding, "array '" + a.name + "' encoding");
     std::string codec;
     BODYFIT_RETURN_IF_ERROR(e.string("codec", codec));
+    if (codec == kIndexCodec) {
+      if (a.dtype != Dtype::kU32 || a.shape.size() != 2 || a.shape[1] != 3 || a.count == 0)
+        return formatError("array '" + a.name + "' has codec '" + codec +
+                           "', which codes u32 [T, 3] triangles only (T > 0)");
+      a.indexCodec = true;
+      return Status::ok();
+    }
     if (codec != kVertexCodec)
       return formatError("array '" + a.name + "' has codec '" + codec + "', this build reads '" +
-                         kVertexCodec + "'");
+                         kVertexCodec + "' or '" + kIndexCodec + "'");
     BODYFIT_RETURN_IF_ERROR(e.count("stride", a.stride, 256));
     if (a.stride == 0 || a.stride % 4 != 0 || (a.count * info(a.dtype).size) % a.stride != 0)
       return formatError("array '" + a.name + "' encoding stride " + std::to_string(a.stride) +
@@ -413,6 +425,14 @@ Status readAs(const uint8_t* section, std::size_t sectionBytes, const InArray& a
   BODYFIT_ASSIGN_OR_RETURN(const uint8_t* bytes, storedBytes(section, sectionBytes, a));
   if (!a.chunks.empty()) return formatError("array '" + a.name + "' may not have chunks");
   out.resize(static_cast<std::size_t>(a.count));
+  if constexpr (std::is_same_v<T, uint32_t>)
+    if (a.indexCodec) {
+      if (!codec::decodeIndexBuffer(out.data(), out.size(), bytes, a.bytes))
+        return formatError("array '" + a.name +
+                           "': its encoded bytes do not decode (corrupt or not " + kIndexCodec +
+                           ")");
+      return Status::ok();
+    }
   if (a.stride == 0) {
     if (a.count) std::memcpy(out.data(), bytes, static_cast<std::size_t>(a.count * sizeof(T)));
     return Status::ok();
@@ -723,6 +743,7 @@ Result<const ordered_json*> definitionsFor(const Header& h, uint64_t v) {
 // The packed basis: each chunk decoded and spread into its columns of A (values × scales).
 [[gnu::noinline]] Status readPackedBasis(const FileLayout& layout, const InArray& a, uint64_t v,
                                          const std::vector<uint32_t>& order,
+                                         const packing::BasisPredictor& predictor,
                                          const std::vector<float>& scales, Eigen::MatrixXd& out) {
   BODYFIT_ASSIGN_OR_RETURN(const uint8_t* bytes, storedBytes(layout.data, layout.dataBytes, a));
   out.resize(static_cast<Eigen::Index>(3 * v), static_cast<Eigen::Index>(a.shape[0]));
@@ -738,6 +759,8 @@ Result<const ordered_json*> definitionsFor(const Header& h, uint64_t v) {
     BODYFIT_RETURN_IF_ERROR(decodeInto(reinterpret_cast<uint8_t*>(decoded.data()), v * stride,
                                        stride, bytes, chunk.bytes, what));
     const std::size_t perVertex = static_cast<std::size_t>(stride / 2);
+    if (!packing::fromStoredForm(predictor, decoded, perVertex))
+      return formatError(what + " does not hold " + std::to_string(v) + " vertices");
     for (uint64_t c = 0; c < chunk.components; ++c, ++column) {
       const double scale = static_cast<double>(scales[static_cast<std::size_t>(column)]);
       double* col = out.col(column).data();
@@ -791,7 +814,9 @@ Status readArrays(const FileLayout& layout, const InArray& basis, const Dimensio
     for (float s : basisScale)
       if (!(s > 0)) return formatError("array 'basis_scale' must be positive");
     if (p.basisStorage == BasisStorage::kPacked)
-      BODYFIT_RETURN_IF_ERROR(readPackedBasis(layout, basis, d.v, order, basisScale, p.basis));
+      BODYFIT_RETURN_IF_ERROR(readPackedBasis(layout, basis, d.v, order,
+                                              packing::makeBasisPredictor(p.faces, order),
+                                              basisScale, p.basis));
     else
       BODYFIT_RETURN_IF_ERROR(storedBytes(section, sectionBytes, basis).status());
   }
@@ -808,10 +833,14 @@ Status readArrays(const FileLayout& layout, const InArray& basis, const Dimensio
   p.variances = variances.col(0);
   p.jointMean = jointMean.col(0);
   if (p.rig) {  // its consistency is checked with the whole model's (rigInconsistency)
-    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("rig_tap_vertices"), p.rig->tapVertices));
-    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("rig_tap_weights"), p.rig->tapWeights));
-    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("rig_skin_joints"), p.rig->skinJoints));
-    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("rig_skin_weights"), p.rig->skinWeights));
+    BODYFIT_RETURN_IF_ERROR(
+        readAs(section, sectionBytes, array("rig_tap_vertices"), p.rig->tapVertices));
+    BODYFIT_RETURN_IF_ERROR(
+        readAs(section, sectionBytes, array("rig_tap_weights"), p.rig->tapWeights));
+    BODYFIT_RETURN_IF_ERROR(
+        readAs(section, sectionBytes, array("rig_skin_joints"), p.rig->skinJoints));
+    BODYFIT_RETURN_IF_ERROR(
+        readAs(section, sectionBytes, array("rig_skin_weights"), p.rig->skinWeights));
   }
   return Status::ok();
 }
@@ -833,6 +862,11 @@ Status readPacking(const Header& h, ShapeModel::Parts& p) {
   if (order != "depth-first")
     return formatError("packing field 'vertex_order' is '" + order +
                        "', this build reads 'depth-first'");
+  std::string prediction;
+  BODYFIT_RETURN_IF_ERROR(ph.string("basis_prediction", prediction));
+  if (prediction != kBasisPrediction)
+    return formatError("packing field 'basis_prediction' is '" + prediction +
+                       "', this build reads '" + kBasisPrediction + "'");
   if (!(p.packedStepMm > 0))
     return formatError("packing field 'basis_step_mm_per_sd' must be positive");
   return Status::ok();
@@ -864,10 +898,34 @@ OutArray encodedArray(const std::string& name, Dtype dtype, std::vector<uint64_t
   return a;
 }
 
+// A rig's taps with each joint's in ascending vertex order (its weights alongside): the same
+// regressor, and ascending indices are what the vertex codec's deltas code in a few bits.
+struct SortedTaps {
+  std::vector<uint32_t> vertices;
+  std::vector<float> weights;
+};
+SortedTaps sortTaps(const Rig& rig) {
+  SortedTaps out{rig.tapVertices, rig.tapWeights};
+  const std::size_t taps = rig.taps;
+  std::vector<std::size_t> order(taps);
+  for (std::size_t joint = 0; joint < rig.boneCount(); ++joint) {
+    const std::size_t first = joint * taps;
+    std::iota(order.begin(), order.end(), first);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return rig.tapVertices[a] < rig.tapVertices[b];
+    });
+    for (std::size_t k = 0; k < taps; ++k) {
+      out.vertices[first + k] = rig.tapVertices[order[k]];
+      out.weights[first + k] = rig.tapWeights[order[k]];
+    }
+  }
+  return out;
+}
+
 // The packed basis: K × 3V int16 (column k contiguous) in chunks of kChunkComponents components,
 // each the codec's encoding of V vertices holding its components' (x, y, z).
 OutArray packedBasis(const std::vector<int16_t>& q, uint64_t v, uint64_t k,
-                     const std::vector<uint32_t>& order) {
+                     const std::vector<uint32_t>& order, const packing::BasisPredictor& predictor) {
   OutArray a{"basis", Dtype::kI16, {k, 3 * v}, {}, 0, {}};
   for (uint64_t first = 0; first < k; first += kChunkComponents) {
     const uint64_t n = std::min(kChunkComponents, k - first), stride = chunkStride(n);
@@ -876,6 +934,7 @@ OutArray packedBasis(const std::vector<int16_t>& q, uint64_t v, uint64_t k,
       for (uint64_t c = 0; c < n; ++c)
         for (uint64_t xyz = 0; xyz < 3; ++xyz)
           vertices[i * stride / 2 + 3 * c + xyz] = q[(first + c) * 3 * v + 3 * order[i] + xyz];
+    packing::toStoredForm(predictor, vertices, static_cast<std::size_t>(stride / 2));
     const std::vector<uint8_t> bytes =
         codec::encodeVertexBuffer(reinterpret_cast<const uint8_t*>(vertices.data()),
                                   static_cast<std::size_t>(v), static_cast<std::size_t>(stride));
@@ -913,7 +972,8 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   if (storage == BasisStorage::kPacked)
     h["packing"] = {{"mean_step_mm", kPackedMeanStepMm},
                     {"basis_step_mm_per_sd", p.packedStepMm},
-                    {"vertex_order", "depth-first"}};
+                    {"vertex_order", "depth-first"},
+                    {"basis_prediction", kBasisPrediction}};
   if (p.rig)
     h["rig"] = {{"version", kRigVersion},
                 {"bones", p.rig->boneNames},
@@ -924,7 +984,9 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   std::vector<OutArray> arrays;
   std::vector<uint32_t> order;  // packed: the vertices' order in the mean and the basis
   if (storage == BasisStorage::kPacked) {
-    arrays.push_back(encodedArray("faces", Dtype::kU32, {t, 3}, p.faces, 12));
+    OutArray faces{"faces", Dtype::kU32, {t, 3}, {}, 0, {}, true};
+    faces.bytes = codec::encodeIndexBuffer(p.faces.data(), p.faces.size(), v);
+    arrays.push_back(std::move(faces));
     order = meshOrder(p.faces, v);
     std::vector<int32_t> mean(static_cast<std::size_t>(p.mean.size()));
     for (uint64_t i = 0; i < v; ++i)
@@ -947,8 +1009,15 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   arrays.push_back(makeArray("regression", Dtype::kF64, {k, m + 1}, rowMajor(p.regression)));
   if (const Rig* rig = p.rig ? &*p.rig : nullptr) {  // before the basis: a first body can pose
     const uint64_t j = rig->boneCount(), taps = rig->taps;
-    arrays.push_back(makeArray("rig_tap_vertices", Dtype::kU32, {j, taps}, rig->tapVertices));
-    arrays.push_back(makeArray("rig_tap_weights", Dtype::kF32, {j, taps}, rig->tapWeights));
+    if (storage == BasisStorage::kPacked) {
+      const SortedTaps sorted = sortTaps(*rig);
+      arrays.push_back(
+          encodedArray("rig_tap_vertices", Dtype::kU32, {j, taps}, sorted.vertices, 4));
+      arrays.push_back(makeArray("rig_tap_weights", Dtype::kF32, {j, taps}, sorted.weights));
+    } else {
+      arrays.push_back(makeArray("rig_tap_vertices", Dtype::kU32, {j, taps}, rig->tapVertices));
+      arrays.push_back(makeArray("rig_tap_weights", Dtype::kF32, {j, taps}, rig->tapWeights));
+    }
     const std::vector<uint64_t> skinShape = {v, kSkinInfluences};
     for (const auto& [name, values] : {std::pair{"rig_skin_joints", &rig->skinJoints},
                                        std::pair{"rig_skin_weights", &rig->skinWeights}})
@@ -963,7 +1032,8 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   } else {
     arrays.push_back(makeArray("basis_scale", Dtype::kF32, {k}, basisScale_));
     if (storage == BasisStorage::kPacked)
-      arrays.push_back(packedBasis(quantisedBasis(), v, k, order));
+      arrays.push_back(
+          packedBasis(quantisedBasis(), v, k, order, packing::makeBasisPredictor(p.faces, order)));
     else
       arrays.push_back(makeArray("basis", Dtype::kI16, {k, 3 * v}, quantisedBasis()));
   }
@@ -976,6 +1046,7 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
         {"shape", a.shape},        {"offset", offset},
         {"bytes", a.bytes.size()}, {"fnv1a32", fnv1a32(a.bytes.data(), a.bytes.size())}};
     if (a.stride > 0) entry["encoding"] = {{"codec", kVertexCodec}, {"stride", a.stride}};
+    if (a.indexCodec) entry["encoding"] = {{"codec", kIndexCodec}};
     if (!a.chunks.empty()) {
       entry["chunks"] = ordered_json::array();
       for (const Chunk& c : a.chunks)
