@@ -121,6 +121,32 @@ console.log(
   `wasm size: ${(wasm.length / 1024).toFixed(1)} KB raw, ${(gzipSync(wasm, { level: 9 }).length / 1024).toFixed(1)} KB gzip (-9); ` +
     `bodyfit_core.mjs ${(readFileSync(wasmPath.replace(/\.wasm$/, ".mjs")).length / 1024).toFixed(1)} KB`,
 );
+// Loading a model file in wasm: parse, checksums, the codecs' decode and the mesh prediction's
+// inverse (issue 18's goal: ≤ 50 ms), and the preview a prefix holds.
+{
+  const bytes = new Uint8Array(readFileSync(modelPath));
+  const times = [];
+  for (let i = 0; i < 9; i++) {
+    const t0 = performance.now();
+    bodyfit.loadModelBytes(bytes).dispose();
+    times.push(performance.now() - t0);
+  }
+  const half = bytes.subarray(0, Math.floor(bytes.length * 0.7));
+  const prefixTimes = [];
+  let components = 0;
+  for (let i = 0; i < 9; i++) {
+    const t0 = performance.now();
+    const prefix = bodyfit.loadModelPrefix(half);
+    prefixTimes.push(performance.now() - t0);
+    components = prefix?.model.components ?? 0;
+    prefix?.model.dispose();
+  }
+  console.log(
+    `model load in wasm (${bytes.length} B, ${(gzipSync(bytes, { level: 9 }).length / 1024).toFixed(1)} KB gzip): ` +
+      `median ${median(times).toFixed(1)} ms of 9; its first 70 % as a prefix (${components} components) ` +
+      `${median(prefixTimes).toFixed(1)} ms`,
+  );
+}
 console.log(`medians of ${reps} (native: of ${Math.max(5, Math.ceil(reps / 2))} CLI runs), ms`);
 console.log(
   [

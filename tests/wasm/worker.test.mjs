@@ -3,6 +3,7 @@
 // boundary, and restart after a WebAssembly.RuntimeError with the models loaded again.
 import { test } from "node:test";
 import assert from "node:assert/strict";
+import http from "node:http";
 import { copyFileSync, mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
@@ -209,21 +210,35 @@ test("preloaded models are loaded by the worker before they are asked for, once 
     const after = await preloaded.estimate(inputs.five, { stages: "full" });
     assert.deepEqual(after.positions, a.positions);
 
-    // The handler: the file is deleted once init (and so the preload) is done, so the first
-    // loadModel can only succeed from the preload; the second fetches, and fails.
-    const posted = [];
-    const handle = createWorkerHandler((message) => posted.push(message));
-    await handle({ type: "init", id: 1, preload: [copy] }); // resolves once the preload is loaded
-    rmSync(copy);
-    await handle({ type: "loadModel", id: 2, modelId: 1, url: copy });
-    await handle({ type: "loadModel", id: 3, modelId: 2, url: copy });
-    assert.deepEqual(
-      posted.map((m) => m.type),
-      ["ready", "model", "error"],
-    );
-    assert.equal(posted[1].info.sex, "female");
-    assert.deepEqual(new Uint8Array(posted[1].bytes), await modelBytes("female"));
-    assert.equal(posted[2].error.code, "Io");
+    // The handler, with a server that answers once: init starts the preload's download (and does
+    // not wait for it: a progressive load streams it), the first loadModel takes that download,
+    // the second fetches again, and the server refuses.
+    const file = await modelBytes("female");
+    let requests = 0;
+    const server = http.createServer((req, res) => {
+      requests++;
+      if (requests > 1) return res.writeHead(404).end();
+      res.writeHead(200, { "Content-Length": file.length }).end(file);
+    });
+    await new Promise((resolve) => server.listen(0, "127.0.0.1", resolve));
+    const url = `http://127.0.0.1:${server.address().port}/female.bfmodel`;
+    try {
+      const posted = [];
+      const handle = createWorkerHandler((message) => posted.push(message));
+      await handle({ type: "init", id: 1, preload: [url] });
+      await handle({ type: "loadModel", id: 2, modelId: 1, url });
+      await handle({ type: "loadModel", id: 3, modelId: 2, url });
+      assert.deepEqual(
+        posted.map((m) => m.type),
+        ["ready", "model", "error"],
+      );
+      assert.equal(requests, 2, "the preload's download, then one fetch");
+      assert.equal(posted[1].info.sex, "female");
+      assert.deepEqual(new Uint8Array(posted[1].bytes), file);
+      assert.equal(posted[2].error.code, "Io");
+    } finally {
+      await new Promise((resolve) => server.close(resolve));
+    }
   } finally {
     worker.dispose();
     rmSync(dir, { recursive: true, force: true });

@@ -229,14 +229,16 @@ class WorkerClient {
     const modelId = this.#nextModelId++;
     // With onProgress a URL loads progressively: progress as it arrives and, for a packed file,
     // a preview model (its leading components) before the whole (index.d.ts: ModelProgress).
+    let loaded = null; // a preview is reported with the bytes the last progress counted
     const onUpdate = (update) => {
       let preview;
       if (update.type === "preview") {
         this.#previews.add(modelId);
         preview = this.#makeModel(modelId, update.info);
       }
+      loaded = update.loaded ?? loaded;
       const total = update.total ?? update.fileBytes ?? null;
-      onProgress({ loaded: update.loaded ?? null, total, preview });
+      onProgress({ loaded, total, preview });
     };
     let response;
     try {
