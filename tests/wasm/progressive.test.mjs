@@ -13,18 +13,22 @@ import { inputs, modelBytes } from "./helpers.mjs";
 let server;
 let url;
 let file;
+let release; // resolves the held-back rest of the file
+let held;
 
 before(async () => {
   file = await modelBytes("female");
-  // 64 KB every 15 ms (~35 Mbps): slow enough that the file arrives in dozens of pieces.
+  // 64 KB every 15 ms up to 70 % of the file, then nothing until the test releases the rest: the
+  // preview is then certainly answered by the preview model, whatever the machine's load.
   server = http.createServer((req, res) => {
     res.writeHead(200, {
       "Content-Type": "application/octet-stream",
       "Content-Length": file.length,
     });
     let at = 0;
-    const send = () => {
+    const send = async () => {
       if (at >= file.length) return res.end();
+      if (at >= 0.7 * file.length) await held;
       res.write(file.subarray(at, at + 65536));
       at += 65536;
       setTimeout(send, 15);
@@ -40,6 +44,8 @@ after(() => new Promise((resolve) => server.close(resolve)));
 test("a slow download: progress as it arrives, a preview before the whole, then the whole", async () => {
   const worker = await createBodyfitWorker();
   try {
+    held = new Promise((resolve) => (release = resolve));
+    const giveUp = setTimeout(() => release(), 20_000); // no preview: the assertions below say so
     const updates = [];
     let previewLinear = null;
     let previewAt = null;
@@ -49,9 +55,11 @@ test("a slow download: progress as it arrives, a preview before the whole, then 
         if (p.preview) {
           previewAt = p.loaded;
           previewLinear = p.preview.estimate(inputs.five, { stages: "linear" });
+          previewLinear.finally(release);
         }
       },
     });
+    clearTimeout(giveUp);
     const loaded = updates.map((u) => u.loaded);
     assert.ok(updates.length >= 5, `progress messages: ${updates.length}`);
     assert.deepEqual(
