@@ -23,6 +23,7 @@ import {
 
 const kHashed = /-[A-Za-z0-9_-]{8,}\.[a-z0-9]+$/;
 let browser;
+let recording; // the server the tests visit
 const served = []; // {path, status, bytes} of every response the server sent
 
 before(async () => {
@@ -30,12 +31,12 @@ before(async () => {
   // Service workers run here (the other browser tests block them: page.route cannot see the
   // requests a service worker makes), and a server whose every response is recorded.
   browser = await startBrowser({ contextOptions: { serviceWorkers: "allow" } });
-  await browser.server.close();
-  browser.server = await startServer({ dir: kDistDir, onResponse: (r) => served.push(r) });
+  recording = await startServer({ dir: kDistDir, onResponse: (r) => served.push(r) });
 });
 
 after(async () => {
   await browser?.close();
+  await recording?.close();
 });
 
 test("slow link: the status counts the model's bytes, and a body is painted before the file is whole", async () => {
@@ -56,7 +57,7 @@ test("slow link: the status counts the model's bytes, and a body is painted befo
     downloadThroughput: (4e6 / 8) * 0.9, // 4 Mbps, as Lighthouse derates its profiles
     uploadThroughput: (1e6 / 8) * 0.9,
   });
-  await page.goto(browser.server.url);
+  await page.goto(recording.url);
   await waitForFullBody(page);
   const { marks, texts } = await page.evaluate(() => ({
     marks: window.__bodyfit.marks,
@@ -87,7 +88,7 @@ test("slow link: the status counts the model's bytes, and a body is painted befo
 });
 
 test("return visit from the service worker's cache; a visit with no network shows the body", async () => {
-  const { page, log } = await openPage(browser.context, browser.server.url);
+  const { page, log } = await openPage(browser.context, recording.url);
   await waitForFullBody(page);
   // The worker installs once the first body is on screen; `ready` resolves when it is active,
   // i.e. once install has cached the whole build.
@@ -151,7 +152,7 @@ test("serve.mjs: hashed files immutable, the page revalidated, precompressed cop
   for (const name of models) assert.match(name, /^(female|male)-[A-Za-z0-9_-]{8,}\.bfmodel$/);
   const file = `models/${models[0]}`;
   const raw = fs.readFileSync(path.join(kDistDir, file));
-  const url = new URL(file, browser.server.url).href;
+  const url = new URL(file, recording.url).href;
 
   const plain = await get(url);
   assert.equal(plain.headers["cache-control"], "public, max-age=31536000, immutable");
@@ -166,8 +167,8 @@ test("serve.mjs: hashed files immutable, the page revalidated, precompressed cop
   assert.notEqual(br.headers.etag, plain.headers.etag, "each encoding has its own ETag");
   console.log(`# ${file}: ${raw.length} B, gzip ${gz.body.length} B, br ${br.body.length} B`);
 
-  const page = await get(browser.server.url);
+  const page = await get(recording.url);
   assert.equal(page.headers["cache-control"], "no-cache");
-  const revalidated = await get(browser.server.url, { "if-none-match": page.headers.etag });
+  const revalidated = await get(recording.url, { "if-none-match": page.headers.etag });
   assert.equal(revalidated.status, 304);
 });
