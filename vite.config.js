@@ -66,11 +66,12 @@ function shapeModels() {
     },
     generateBundle() {
       for (const name of kModelNames) {
-        this.emitFile({
-          type: "asset",
-          fileName: modelFileName(name),
-          source: fs.readFileSync(modelFile(name)),
-        });
+        const source = fs.readFileSync(modelFile(name));
+        this.emitFile({ type: "asset", fileName: modelFileName(name), source });
+        // Also under its stable name, for pages that embed the size advisor (its model-base
+        // folder holds female.bfmodel / male.bfmodel, docs/size-advisor.md): revalidated, not
+        // immutable, and not in the service worker's list (the app never fetches it).
+        this.emitFile({ type: "asset", fileName: `models/${name}.bfmodel`, source });
       }
     },
   };
@@ -91,7 +92,8 @@ function offlineAndPrecompressed() {
       outDir = path.resolve(config.root, config.build.outDir);
     },
     generateBundle(_options, bundle) {
-      const files = Object.keys(bundle).filter((f) => !f.endsWith(".map"));
+      const stableModels = new Set(kModelNames.map((name) => `models/${name}.bfmodel`));
+      const files = Object.keys(bundle).filter((f) => !f.endsWith(".map") && !stableModels.has(f));
       const source = fs
         .readFileSync(path.join(kRepoRoot, "web/sw.js"), "utf8")
         .replace('"__BODYFIT_BUILD_FILES__"', JSON.stringify(files.sort()))

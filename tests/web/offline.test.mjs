@@ -145,10 +145,15 @@ function get(url, headers = {}) {
 }
 
 test("serve.mjs: hashed files immutable, the page revalidated, precompressed copies only when accepted", async () => {
-  const models = fs
-    .readdirSync(path.join(kDistDir, "models"))
-    .filter((f) => f.endsWith(".bfmodel"));
-  assert.equal(models.length, 2, `two hashed models: ${models}`);
+  const all = fs.readdirSync(path.join(kDistDir, "models")).filter((f) => f.endsWith(".bfmodel"));
+  const models = all.filter((f) => kHashed.test(f));
+  assert.equal(models.length, 2, `two hashed models: ${all}`);
+  // The stable names the size advisor's model-base folder needs: revalidated, never immutable.
+  for (const name of ["female.bfmodel", "male.bfmodel"]) {
+    assert.ok(all.includes(name), `models/${name} for embedders`);
+    const stable = await get(new URL(`models/${name}`, recording.url).href);
+    assert.equal(stable.headers["cache-control"], "no-cache");
+  }
   for (const name of models) assert.match(name, /^(female|male)-[A-Za-z0-9_-]{8,}\.bfmodel$/);
   const file = `models/${models[0]}`;
   const raw = fs.readFileSync(path.join(kDistDir, file));
