@@ -365,14 +365,24 @@ TEST(ModelFile, PackedArraysAndChunksAreChecked) {
   auto basis = [](ModelFile& f) -> ordered_json& { return f.header["arrays"].back(); };
   expectError(with([](ModelFile& f) { f.header["arrays"][0]["encoding"]["codec"] = "zstd"; }),
               ErrorCode::kModelFormat, "array 'faces' has codec 'zstd'");
-  expectError(with([](ModelFile& f) { f.header["arrays"][1]["encoding"]["stride"] = 6; }),
+  expectError(with([](ModelFile& f) { f.header["arrays"][2]["encoding"]["stride"] = 6; }),
               ErrorCode::kModelFormat, "stride 6 must be a multiple of 4");
   // The index codec codes triangles only: the mean's vertices are not for it.
   expectError(with([](ModelFile& f) {
-                f.header["arrays"][1]["encoding"] = {{"codec", "meshopt-index-1"}};
+                f.header["arrays"][2]["encoding"] = {{"codec", "meshopt-index-1"}};
               }),
               ErrorCode::kModelFormat, "array 'mean' has codec 'meshopt-index-1', which codes");
-  expectError(with([](ModelFile& f) { f.header["arrays"][1]["encoding"]["stride"] = 512; }),
+  expectError(with([](ModelFile& f) { f.header["arrays"][2]["encoding"]["stride"] = 512; }),
+              ErrorCode::kModelFormat, "field 'stride' must be an integer in [0, 256]");
+  // The faces' corner rotations: present with index-coded faces, each 0, 1 or 2.
+  expectError(with([](ModelFile& f) { f.data[f.offsetOf("faces_rotation")] = 3; }),
+              ErrorCode::kModelFormat, "array 'faces_rotation' holds 3 at element 0");
+  // Without index-coded faces there is nothing to rotate back: the array is then unknown.
+  expectError(with([](ModelFile& f) {
+                f.header["arrays"][0]["encoding"] = {{"codec", "meshopt-vertex-0"}, {"stride", 12}};
+              }),
+              ErrorCode::kModelFormat, "unknown array 'faces_rotation'");
+  expectError(with([](ModelFile& f) { f.header["arrays"][2]["encoding"]["stride"] = 512; }),
               ErrorCode::kModelFormat, "field 'stride' must be an integer in [0, 256]");
   expectError(with([&](ModelFile& f) { basis(f)["chunks"][0]["components"] = 0; }),
               ErrorCode::kModelFormat, "'components' 0, allowed [1, 42]");

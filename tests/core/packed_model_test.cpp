@@ -10,6 +10,7 @@
 // from).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -117,6 +118,26 @@ TEST_P(PackedDefaultModel, ReconstructionWithinATenthOfAMillimetre) {
   EXPECT_EQ(loaded.value().toBytes(), bytes);
 }
 
+// The index codec may rotate a triangle's corners; the file undoes it, so every triangle comes
+// back with its corners in their order (measurement paths name points by triangle and
+// barycentric coordinates). Checked with every triangle's corners rotated by its index mod 3.
+TEST_P(PackedDefaultModel, TrianglesKeepTheirCornerOrder) {
+  const ShapeModel committed = readModel(kModels + "/" + GetParam() + ".bfmodel");
+  ShapeModel::Parts p = partsOf(committed);
+  for (std::size_t t = 0; 3 * t < p.faces.size(); ++t)
+    std::rotate(p.faces.begin() + static_cast<std::ptrdiff_t>(3 * t),
+                p.faces.begin() + static_cast<std::ptrdiff_t>(3 * t + t % 3),
+                p.faces.begin() + static_cast<std::ptrdiff_t>(3 * t + 3));
+  p.basisStorage = BasisStorage::kPacked;
+  auto rotated = ShapeModel::fromParts(p);
+  ASSERT_TRUE(rotated.isOk()) << rotated.status().toString();
+  const std::vector<uint8_t> bytes = rotated.value().toBytes();
+  auto back = ShapeModel::fromBytes(bytes.data(), bytes.size());
+  ASSERT_TRUE(back.isOk()) << back.status().toString();
+  EXPECT_EQ(back.value().faces(), p.faces);
+  EXPECT_EQ(committed.faces(), readModel(kModels + "/" + GetParam() + ".bfmodel").faces());
+}
+
 TEST_P(PackedDefaultModel, IsSmallAndLeadingComponentsComeFirst) {
   auto bytes = io::readFile(kModels + "/" + GetParam() + ".bfmodel");
   ASSERT_TRUE(bytes.isOk());
@@ -126,10 +147,10 @@ TEST_P(PackedDefaultModel, IsSmallAndLeadingComponentsComeFirst) {
       ordered_json::parse(bytes.value().begin() + 16, bytes.value().begin() + 16 + headerBytes);
   std::vector<std::string> order;
   for (const auto& a : header["arrays"]) order.push_back(a["name"]);
-  EXPECT_EQ(order, (std::vector<std::string>{"faces", "mean", "variances", "joint_mean",
-                                             "joint_covariance", "regression", "rig_tap_vertices",
-                                             "rig_tap_weights", "rig_skin_joints",
-                                             "rig_skin_weights", "basis_scale", "basis"}));
+  EXPECT_EQ(order, (std::vector<std::string>{
+                       "faces", "faces_rotation", "mean", "variances", "joint_mean",
+                       "joint_covariance", "regression", "rig_tap_vertices", "rig_tap_weights",
+                       "rig_skin_joints", "rig_skin_weights", "basis_scale", "basis"}));
   const auto& chunks = header["arrays"].back()["chunks"];
   ASSERT_GE(chunks.size(), 2u);
   EXPECT_EQ(chunks[0]["components"], 2);

@@ -119,6 +119,7 @@ cat > "$work/model.dict" <<'EOF'
 "\"codec\""
 "\"meshopt-vertex-0\""
 "\"meshopt-index-1\""
+"\"faces_rotation\""
 "\"stride\""
 "\"chunks\""
 "\"fnv1a32\""

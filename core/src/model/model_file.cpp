@@ -450,6 +450,20 @@ template <typename T>
   return Status::ok();
 }
 
+// Undoes the index codec's corner rotations (triangleRotations).
+Status unrotateTriangles(const std::vector<uint8_t>& rotations, std::vector<uint32_t>& faces) {
+  for (std::size_t t = 0; t < rotations.size(); ++t) {
+    const uint8_t r = rotations[t];
+    if (r > 2)
+      return formatError("array 'faces_rotation' holds " + std::to_string(r) + " at element " +
+                         std::to_string(t) + ", allowed 0, 1 or 2");
+    std::rotate(faces.begin() + static_cast<std::ptrdiff_t>(3 * t),
+                faces.begin() + static_cast<std::ptrdiff_t>(3 * t + r),
+                faces.begin() + static_cast<std::ptrdiff_t>(3 * t + 3));
+  }
+  return Status::ok();
+}
+
 [[gnu::noinline]] Status checkFaces(const std::vector<uint32_t>& faces, uint64_t v) {
   for (std::size_t i = 0; i < faces.size(); ++i)
     if (faces[i] >= v)
@@ -703,6 +717,8 @@ Result<const InArray*> checkArrays(const std::vector<InArray>& arrays, const Dim
       {"regression", Dtype::kF64, {k, m + 1}},
   };
   if (storage != BasisStorage::kFloat32) expected.push_back({"basis_scale", Dtype::kF32, {k}});
+  if (const InArray* faces = findArray(arrays, "faces"); faces && faces->indexCodec)
+    expected.push_back({"faces_rotation", Dtype::kU8, {t}});
   if (d.bones > 0)
     expected.insert(expected.end(), {{"rig_tap_vertices", Dtype::kU32, {d.bones, d.taps}},
                                      {"rig_tap_weights", Dtype::kF32, {d.bones, d.taps}},
@@ -783,6 +799,11 @@ Status readArrays(const FileLayout& layout, const InArray& basis, const Dimensio
   auto array = [&](const char* name) -> const InArray& { return *findArray(layout.arrays, name); };
   BODYFIT_ASSIGN_OR_RETURN(p.basisStorage, storageOf(basis));
   BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("faces"), p.faces));
+  if (array("faces").indexCodec) {
+    std::vector<uint8_t> rotations;
+    BODYFIT_RETURN_IF_ERROR(readAs(section, sectionBytes, array("faces_rotation"), rotations));
+    BODYFIT_RETURN_IF_ERROR(unrotateTriangles(rotations, p.faces));
+  }
   BODYFIT_RETURN_IF_ERROR(checkFaces(p.faces, d.v));
   std::vector<uint32_t> order;
   if (p.basisStorage == BasisStorage::kPacked) {
@@ -898,6 +919,21 @@ OutArray encodedArray(const std::string& name, Dtype dtype, std::vector<uint64_t
   return a;
 }
 
+// The index codec keeps the triangles' order and winding but may rotate a triangle's corners
+// ((a, b, c) → (b, c, a)), and the template's corner order matters (measurement paths name points
+// by triangle and barycentric coordinates). So the file stores, per triangle, how far to rotate
+// the decoded corners back: 0, 1 or 2.
+std::vector<uint8_t> triangleRotations(const std::vector<uint32_t>& faces,
+                                       const std::vector<uint8_t>& encoded) {
+  std::vector<uint32_t> decoded(faces.size());
+  codec::decodeIndexBuffer(decoded.data(), decoded.size(), encoded.data(), encoded.size());
+  std::vector<uint8_t> out(faces.size() / 3, 0);
+  for (std::size_t t = 0; t < out.size(); ++t)
+    for (uint8_t r = 0; r < 3; ++r)
+      if (decoded[3 * t + r] == faces[3 * t]) out[t] = r;
+  return out;
+}
+
 // A rig's taps with each joint's in ascending vertex order (its weights alongside): the same
 // regressor, and ascending indices are what the vertex codec's deltas code in a few bits.
 struct SortedTaps {
@@ -986,7 +1022,9 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   if (storage == BasisStorage::kPacked) {
     OutArray faces{"faces", Dtype::kU32, {t, 3}, {}, 0, {}, true};
     faces.bytes = codec::encodeIndexBuffer(p.faces.data(), p.faces.size(), v);
+    const std::vector<uint8_t> rotations = triangleRotations(p.faces, faces.bytes);
     arrays.push_back(std::move(faces));
+    arrays.push_back(makeArray("faces_rotation", Dtype::kU8, {t}, rotations));
     order = meshOrder(p.faces, v);
     std::vector<int32_t> mean(static_cast<std::size_t>(p.mean.size()));
     for (uint64_t i = 0; i < v; ++i)
