@@ -235,7 +235,9 @@ const [firstProfile] = firstVisitBytes.keys();
 if (firstProfile) {
   const rows = bytesTable(firstVisitBytes.get(firstProfile));
   const again = bytesTable(returnBytes ?? []);
-  console.log(`\nbytes over the wire per asset (body bytes as sent: the precompressed copy the browser accepted, brotli in Chromium)`);
+  console.log(
+    `\nbytes over the wire per asset (body bytes as sent: the precompressed copy the browser accepted, brotli in Chromium)`,
+  );
   console.log("| asset | first visit | return visit |");
   console.log("| --- | --- | --- |");
   let total = 0,
