@@ -1,6 +1,6 @@
-// libFuzzer target for the shape-model loader, ShapeModel::fromBytes: model files come from
-// anywhere (a download, a user's file), so no input may crash it, read out of bounds, hang or
-// allocate without bound. Built and run outside the CMake build by run_fuzz.sh, with
+// libFuzzer target for the shape-model loader, ShapeModel::fromBytes (and fromPrefix): model files
+// come from anywhere (a download, a user's file), so no input may crash it, read out of bounds,
+// hang or allocate without bound. Built and run outside the CMake build by run_fuzz.sh, with
 // FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION (the loader then skips the checksum, so mutations reach
 // the parser instead of all stopping at the checksum). The corpus it keeps is a regression test
 // in the normal build (tests/core/model_fuzz_corpus_test.cpp).
@@ -15,11 +15,17 @@
 #include <vector>
 
 #include "bodyfit/model.h"
+#include "bodyfit/rig.h"
 
 #ifndef BODYFIT_FUZZ_SEED_MAIN
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace bodyfit;
+  // The progressive loader reads the same bytes as a prefix: typed errors only, never a crash.
+  auto prefix = ShapeModel::fromPrefix(data, size);
+  if (!prefix.isOk() && (prefix.status().code() != ErrorCode::kModelFormat &&
+                         prefix.status().code() != ErrorCode::kModelVersion))
+    __builtin_trap();
   auto model = ShapeModel::fromBytes(data, size);
   if (!model.isOk()) {
     const ErrorCode code = model.status().code();
@@ -83,6 +89,22 @@ MeasurementSet prismDefinitions(const Mesh& prism) {
 
 }  // namespace
 
+// A two-bone rig for the seed: taps in descending order (the writer sorts them), skin on both.
+bodyfit::Rig seedRig(std::size_t vertices) {
+  bodyfit::Rig rig;
+  rig.boneNames = {"hips", "spine"};
+  rig.parents = {-1, 0};
+  rig.taps = 2;
+  rig.tapVertices = {3, 1, 2, 0};
+  rig.tapWeights = {0.5f, 0.5f, 0.25f, 0.75f};
+  for (std::size_t v = 0; v < vertices; ++v) {
+    rig.skinJoints.insert(rig.skinJoints.end(), {0, 1, 0, 0});
+    rig.skinWeights.insert(rig.skinWeights.end(), {static_cast<uint8_t>(128 + v % 100),
+                                                   static_cast<uint8_t>(127 - v % 100), 0, 0});
+  }
+  return rig;
+}
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::fprintf(stderr, "usage: %s OUT_DIR\n", argv[0]);
@@ -99,7 +121,8 @@ int main(int argc, char** argv) {
       body.setVertex(v, body.vertex(v) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
     bodies.push_back(std::move(body));
   }
-  for (BasisStorage storage : {BasisStorage::kInt16, BasisStorage::kFloat32}) {
+  for (BasisStorage storage :
+       {BasisStorage::kInt16, BasisStorage::kFloat32, BasisStorage::kPacked}) {
     TrainOptions options;
     options.maxComponents = 3;
     options.testFraction = 0.2;
@@ -110,9 +133,21 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s\n", trained.status().toString().c_str());
       return 1;
     }
-    const std::vector<uint8_t> bytes = trained.value().model.toBytes();
+    ShapeModel model = std::move(trained).value().model;
+    if (storage == BasisStorage::kPacked) {  // with a rig, so its section is fuzzed too
+      auto rigged = model.withRig(seedRig(model.vertexCount()));
+      if (!rigged.isOk()) {
+        std::fprintf(stderr, "%s\n", rigged.status().toString().c_str());
+        return 1;
+      }
+      model = std::move(rigged).value();
+    }
+    const std::vector<uint8_t> bytes = model.toBytes();
     const std::string path = std::string(argv[1]) + "/prism_" +
-                             (storage == BasisStorage::kInt16 ? "int16" : "float32") + ".bfmodel";
+                             (storage == BasisStorage::kInt16    ? "int16"
+                              : storage == BasisStorage::kPacked ? "packed"
+                                                                 : "float32") +
+                             ".bfmodel";
     FILE* f = std::fopen(path.c_str(), "wb");
     if (!f || std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size() || std::fclose(f)) {
       std::fprintf(stderr, "cannot write %s\n", path.c_str());

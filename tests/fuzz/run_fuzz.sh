@@ -31,7 +31,8 @@ includes=(-I"$repo/core/include" -I"$repo/core/offline/include" -I"$repo/core/sr
           -isystem /usr/include/eigen3)
 # The loader and what it calls: everything fromBytes / toBytes / reconstruct reach.
 loader=(status.cpp geometry/mesh.cpp geometry/mesh_codec.cpp measure/measurement_set.cpp
-        model/shape_model.cpp model/model_file.cpp)
+        model/shape_model.cpp model/model_file.cpp model/basis_predictor.cpp rig/rig.cpp
+        model/vertex_codec_meshopt.cpp)
 fuzzflags=(-std=c++17 -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined
            -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 
@@ -46,14 +47,14 @@ if (( seeds )); then
   echo "building the seed generator"
   objs=()
   # Training and what it calls (not the body basis: the seeds are prisms, not bodies).
-  for src in "$repo"/core/src/status.cpp "$repo"/core/src/{geometry,measure,model}/*.cpp \
+  for src in "$repo"/core/src/status.cpp "$repo"/core/src/{geometry,measure,model,rig}/*.cpp \
              "$repo/core/offline/src/train.cpp" "$repo/tests/core/test_meshes.cpp"; do
     out="$work/obj/seed_$(echo "${src#$repo/}" | tr / _).o"
     compile "$out" "$src" -std=c++17 -O2
     objs+=("$out")
   done
   clang++ -std=c++17 -O2 "${includes[@]}" -DBODYFIT_FUZZ_SEED_MAIN "$here/model_fuzz.cpp" \
-    "${objs[@]}" -o "$work/make_seeds"
+    "${objs[@]}" -lmeshoptimizer -o "$work/make_seeds"
   mkdir -p "$here/seeds"
   "$work/make_seeds" "$here/seeds"
 fi
@@ -66,7 +67,7 @@ for src in "${loader[@]}"; do
   objs+=("$out")
 done
 clang++ "${fuzzflags[@]/fuzzer-no-link/fuzzer}" "${includes[@]}" "$here/model_fuzz.cpp" "${objs[@]}" \
-  -o "$work/model_fuzz"
+  -lmeshoptimizer -o "$work/model_fuzz"
 # The same target with coverage of bodyfit's own functions only, for minimising the corpus we keep:
 # with nlohmann::json's parser internals counted as well, covering them all takes several hundred
 # inputs, and the regression corpus is there to keep every branch of *our* loader exercised.
@@ -81,7 +82,7 @@ for src in "${loader[@]}"; do
   ownobjs+=("$out")
 done
 clang++ "${ownflags[@]/fuzzer-no-link/fuzzer}" "${includes[@]}" "$here/model_fuzz.cpp" \
-  "${ownobjs[@]}" -o "$work/model_fuzz_own"
+  "${ownobjs[@]}" -lmeshoptimizer -o "$work/model_fuzz_own"
 
 # Tokens of the header, so mutations produce the field names and dtypes the parser looks for.
 cat > "$work/model.dict" <<'EOF'
@@ -97,6 +98,32 @@ cat > "$work/model.dict" <<'EOF'
 "\"training_bodies\""
 "\"density_kg_m3\""
 "\"explained_variance\""
+"\"packing\""
+"\"mean_step_mm\""
+"\"basis_step_mm_per_sd\""
+"\"vertex_order\""
+"\"depth-first\""
+"\"basis_prediction\""
+"\"parallelogram-and-neighbour-mean\""
+"\"rig\""
+"\"version\""
+"\"bones\""
+"\"parents\""
+"\"taps\""
+"\"u8\""
+"\"rig_tap_vertices\""
+"\"rig_tap_weights\""
+"\"rig_skin_joints\""
+"\"rig_skin_weights\""
+"\"encoding\""
+"\"codec\""
+"\"meshopt-vertex-0\""
+"\"meshopt-index-1\""
+"\"faces_rotation\""
+"\"stride\""
+"\"chunks\""
+"\"fnv1a32\""
+"\"i32\""
 "\"measurement_names\""
 "\"definitions\""
 "\"regression\""

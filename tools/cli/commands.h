@@ -36,6 +36,7 @@ int runEval(const Args& args);
 int runBuildModels(const Args& args);
 int runTrain(const Args& args);
 int runModelInfo(const Args& args);
+int runPackModel(const Args& args);
 int runPopulation(const Args& args);
 int runRigModel(const Args& args);
 
