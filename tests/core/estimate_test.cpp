@@ -459,19 +459,19 @@ TEST(Estimate, BodiesThatStillCrossThemselvesAreRetriedFromTheMean) {
 }
 
 // A slim woman (1.67 m, 54.5 kg; every measurement given) whose refined body, after untangling
-// and the retry from the mean, still crosses itself more than her linear body does: a fold
-// behind the shoulders. The refinement is held back until the body crosses no more, and the
-// measurements that are then missed are reported.
+// and the retry from the mean, still crosses itself more than her linear body does. The
+// refinement is held back until the body crosses no more, and the measurements that are then
+// missed are reported.
 TEST(Estimate, ARefinementThatFoldsTheBodyIsHeldBack) {
   const Fixture& f = fixture("female");
   const MeasurementValues values = {{"ankle_circumference", 215},    {"arm_length", 595},
                                     {"back_waist_length", 435},      {"body_mass", 54.5},
                                     {"calf_circumference", 325},     {"cervicale_height", 1450},
-                                    {"chest_circumference", 890},    {"crotch_height", 840},
+                                    {"chest_circumference", 870},    {"crotch_height", 840},
                                     {"crotch_length", 605},          {"forearm_length", 265},
                                     {"head_circumference", 560},     {"hip_breadth", 295},
                                     {"hip_circumference", 880},      {"knee_height", 475},
-                                    {"neck_circumference", 300},     {"shoulder_breadth", 375},
+                                    {"neck_circumference", 300},     {"shoulder_breadth", 365},
                                     {"shoulder_circumference", 975}, {"stature", 1670},
                                     {"thigh_circumference", 540},    {"upper_arm_length", 335},
                                     {"waist_circumference", 725},    {"waist_height", 1030},

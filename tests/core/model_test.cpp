@@ -664,6 +664,9 @@ const BodyModel& bodyModel() {
     auto set = MeasurementSet::fromJson(text.value());
     EXPECT_TRUE(set.isOk()) << set.status().toString();
     TrainOptions options;
+    // int16, as build-models writes (60 bodies leave the packed step's error above 0.1 mm: the
+    // trainer would fall back to float32).
+    options.basisStorage = BasisStorage::kInt16;
     options.evaluationSubsets = {{"stature", "body_mass", "chest_circumference",
                                   "waist_circumference", "hip_circumference"}};
     options.provenanceJson = R"({"source": "model_test: 60 random-slider MakeHuman bodies"})";

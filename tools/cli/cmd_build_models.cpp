@@ -85,6 +85,9 @@ Result<BuiltModel> buildOne(const std::string& sex, const BodyBasis& basis,
     ids.push_back(sex + "-" + std::to_string(pop.bodies[i].index));
   }
   TrainOptions options;
+  // int16 here, packed last: the default models are build-models, then rig-model, then
+  // pack-model (README), and the committed files are exactly what those three steps write.
+  options.basisStorage = BasisStorage::kInt16;
   options.seed = popOptions.seed;
   options.densityKgPerM3 = pop.density.densityKgPerM3;
   options.bodyIds = ids;
