@@ -23,7 +23,7 @@ import { build } from "vite";
 import { chromium } from "playwright-core";
 import { createBodyfit } from "bodyfit";
 import { startServer } from "../tools/serve.mjs";
-import { kDistDir, kRepoRoot } from "../tests/web/helpers.mjs";
+import { kChromiumArgs, kDistDir, kRepoRoot } from "../tests/web/helpers.mjs";
 
 const runs = Number(process.argv[2] ?? 3);
 const kProfiles = {
@@ -33,18 +33,6 @@ const kProfiles = {
 };
 const only = process.argv.slice(3);
 const profiles = Object.entries(kProfiles).filter(([n]) => only.length === 0 || only.includes(n));
-const kArgs = [
-  "--no-sandbox",
-  "--disable-gpu",
-  "--disable-quic",
-  "--no-first-run",
-  "--disable-background-networking",
-  "--disable-component-update",
-  "--disable-sync",
-  "--disable-dev-shm-usage",
-  "--use-angle=swiftshader",
-  "--enable-unsafe-swiftshader",
-];
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 
 /** The floor page, built once: bench/floor with the female mean body as mesh.bin (+ .gz). */
@@ -142,7 +130,7 @@ async function withBrowser(fn) {
   const context = await chromium.launchPersistentContext(userDataDir, {
     executablePath: "/usr/bin/chromium",
     headless: true,
-    args: kArgs,
+    args: kChromiumArgs,
     viewport: { width: 1280, height: 800 },
   });
   try {

@@ -17,6 +17,7 @@
 #include "bodyfit/train.h"
 #include "core/basis_fixture.h"
 #include "core/cli_run.h"
+#include "core/model_parts.h"
 #include "core/test_meshes.h"
 #include "io/file_io.h"
 #include "io/obj_io.h"
@@ -424,27 +425,7 @@ TEST(ModelFile, PackedArraysAndChunksAreChecked) {
 TEST(ModelFile, FromPartsRejectsInconsistentParts) {
   const TrainedModel trained = prismModel();
   // Rebuild Parts from a model's accessors, then break one thing at a time.
-  auto parts = [&] {
-    const ShapeModel& m = trained.model;
-    ShapeModel::Parts p;
-    p.vertexCount = static_cast<uint32_t>(m.vertexCount());
-    p.faces = m.faces();
-    p.definitions = m.definitions();
-    p.mean = m.mean();
-    p.basis = m.basis();
-    p.variances = m.variances();
-    p.explainedVariance = m.explainedVariance();
-    p.jointMean = m.jointMean();
-    p.jointCovariance = m.jointCovariance();
-    p.regression = m.regression();
-    p.ridgeLambda = m.ridgeLambda();
-    p.densityKgPerM3 = m.densityKgPerM3();
-    p.trainingBodies = static_cast<uint32_t>(m.trainingBodies());
-    p.testIndices = m.testIndices();
-    p.testIds = m.testIds();
-    p.provenanceJson = m.provenanceJson();
-    return p;
-  };
+  auto parts = [&] { return testing::partsOf(trained.model); };
   auto rebuilt = ShapeModel::fromParts(parts());
   ASSERT_TRUE(rebuilt.isOk()) << rebuilt.status().toString();
   EXPECT_EQ(rebuilt.value().toBytes(), trained.model.toBytes()) << "re-quantising is idempotent";

@@ -18,6 +18,7 @@
 
 #include "bodyfit/mesh_codec.h"
 #include "bodyfit/model.h"
+#include "core/model_parts.h"
 #include "io/file_io.h"
 
 namespace bodyfit {
@@ -35,28 +36,6 @@ ShapeModel readModel(const std::string& path) {
   EXPECT_TRUE(model.isOk()) << path << ": " << model.status().toString();
   if (!model.isOk()) std::abort();
   return std::move(model).value();
-}
-
-ShapeModel::Parts partsOf(const ShapeModel& m) {
-  ShapeModel::Parts p;
-  p.vertexCount = static_cast<uint32_t>(m.vertexCount());
-  p.faces = m.faces();
-  p.definitions = m.definitions();
-  p.mean = m.mean();
-  p.basis = m.basis();
-  p.basisStorage = BasisStorage::kFloat32;
-  p.variances = m.variances();
-  p.explainedVariance = m.explainedVariance();
-  p.jointMean = m.jointMean();
-  p.jointCovariance = m.jointCovariance();
-  p.regression = m.regression();
-  p.ridgeLambda = m.ridgeLambda();
-  p.densityKgPerM3 = m.densityKgPerM3();
-  p.trainingBodies = static_cast<uint32_t>(m.trainingBodies());
-  p.testIndices = m.testIndices();
-  p.testIds = m.testIds();
-  p.provenanceJson = m.provenanceJson();
-  return p;
 }
 
 // The largest vertex distance between the two models' bodies over `count` weight vectors drawn
@@ -86,7 +65,8 @@ TEST_P(PackedDefaultModel, ReconstructionWithinATenthOfAMillimetre) {
     reference = readModel(std::string(dir) + "/" + GetParam() + ".bfmodel");
   } else {
     // Off the grid by up to a whole step of each value's quantiser.
-    ShapeModel::Parts p = partsOf(committed);
+    ShapeModel::Parts p = testing::partsOf(committed);
+    p.basisStorage = BasisStorage::kFloat32;
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> u(-0.5, 0.5);
     for (Eigen::Index c = 0; c < p.basis.cols(); ++c) {
@@ -123,7 +103,7 @@ TEST_P(PackedDefaultModel, ReconstructionWithinATenthOfAMillimetre) {
 // barycentric coordinates). Checked with every triangle's corners rotated by its index mod 3.
 TEST_P(PackedDefaultModel, TrianglesKeepTheirCornerOrder) {
   const ShapeModel committed = readModel(kModels + "/" + GetParam() + ".bfmodel");
-  ShapeModel::Parts p = partsOf(committed);
+  ShapeModel::Parts p = testing::partsOf(committed);
   for (std::size_t t = 0; 3 * t < p.faces.size(); ++t)
     std::rotate(p.faces.begin() + static_cast<std::ptrdiff_t>(3 * t),
                 p.faces.begin() + static_cast<std::ptrdiff_t>(3 * t + t % 3),

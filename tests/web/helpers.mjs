@@ -16,7 +16,7 @@ export const kResultsDir = path.join(kRepoRoot, "test-results");
 export const kReadyTimeoutMs = 90_000; // SwiftShader compiles shaders slowly on a shared machine
 export const kViewport = { width: 1280, height: 800 };
 // Exactly the flags of docs/toolchain.md §4.
-const kChromiumArgs = [
+export const kChromiumArgs = [
   "--no-sandbox",
   "--disable-gpu",
   "--disable-quic",

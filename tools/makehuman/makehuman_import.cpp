@@ -181,15 +181,6 @@ std::vector<SliderInfo> macroSliders() {
 const std::set<std::string> kAsymmetricSliders = {"torso-trans-horiz", "hip-trans-in-out",
                                                   "neck-trans-horiz"};
 
-// "armslegs/l-upperleg-fat" → "armslegs/upperleg-fat": the merged left + right target.
-std::string mergedName(const std::string& rel) {
-  const std::size_t slash = rel.rfind('/');
-  const std::string stem = rel.substr(slash + 1);
-  if (stem.rfind("l-", 0) == 0 || stem.rfind("r-", 0) == 0)
-    return rel.substr(0, slash + 1) + stem.substr(2);
-  return rel;
-}
-
 // Makes a target exactly mirror-symmetric: offset_i = (T_i + flipX(T_mirror(i))) / 2, stored in
 // half source units so no rounding happens. MakeHuman's targets are symmetric only up to a few
 // mm (measure-bust-decrease: 36 mm), and a merged left + right pair is symmetric only if both
@@ -354,6 +345,14 @@ Result<BodyBasis> importBodyBasis(const std::string& packageDir) {
                      "; the MakeHuman project releases them under CC0 1.0 (LICENSE.md of "
                      "makehumancommunity/makehuman, 2020)";
   return BodyBasis::fromParts(std::move(parts));
+}
+
+std::string mergedName(const std::string& rel) {
+  const std::size_t slash = rel.rfind('/');
+  const std::string stem = rel.substr(slash + 1);
+  if (stem.rfind("l-", 0) == 0 || stem.rfind("r-", 0) == 0)
+    return rel.substr(0, slash + 1) + stem.substr(2);
+  return rel;
 }
 
 }  // namespace bodyfit::makehuman

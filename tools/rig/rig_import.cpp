@@ -36,16 +36,6 @@ Result<json> readJson(const fs::path& file) {
   return parsed;
 }
 
-// "armslegs/l-upperleg-fat-decr" → "armslegs/upperleg-fat-decr": the body basis merges a left
-// and a right target into one under this name (makehuman_import.cpp).
-std::string mergedName(const std::string& rel) {
-  const std::size_t slash = rel.rfind('/');
-  const std::string stem = rel.substr(slash + 1);
-  if (stem.rfind("l-", 0) == 0 || stem.rfind("r-", 0) == 0)
-    return rel.substr(0, slash + 1) + stem.substr(2);
-  return rel;
-}
-
 // (a + flipX(a[mirror])) / 2 per joint row.
 Eigen::MatrixXd symmetrised(const Eigen::MatrixXd& joints, const std::vector<int>& mirror) {
   Eigen::MatrixXd out(joints.rows(), 3);
@@ -247,7 +237,7 @@ Result<RigSource> importRigSource(const std::string& packageDir, const BodyBasis
   for (std::size_t t = 0; t < keys.size(); ++t) {
     const std::string& key = keys[t];
     if (key.rfind("data/targets/", 0) != 0 || key.size() < 13 + 7) continue;
-    auto it = targetOf.find(mergedName(key.substr(13, key.size() - 13 - 7)));
+    auto it = targetOf.find(makehuman::mergedName(key.substr(13, key.size() - 13 - 7)));
     if (it == targetOf.end()) continue;
     bin.seekg(static_cast<std::streamoff>(t * rowBytes));
     if (!bin.read(reinterpret_cast<char*>(row.data()), static_cast<std::streamsize>(rowBytes)))

@@ -1110,17 +1110,38 @@ std::vector<uint8_t> ShapeModel::toBytes() const {
   return w.finishWithChecksum();
 }
 
-Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) {
-  BODYFIT_ASSIGN_OR_RETURN(FileLayout layout, readLayout(data, size));
-  const Header h(layout.header);
+namespace {
+
+// What a file's header and array table say, checked: its dimensions, measurement names, the
+// parts the header holds, the basis's table entry and the definitions (parsed once the arrays
+// are read). Pointers into `layout`, which must outlive it.
+struct HeaderRead {
   Dimensions d;
   std::vector<std::string> names;
-  Parts p;
-  BODYFIT_RETURN_IF_ERROR(readHeaderFields(h, d, names, p));
-  BODYFIT_ASSIGN_OR_RETURN(const InArray* basis, checkArrays(layout.arrays, d));
-  if (storageOf(*basis).value() == BasisStorage::kPacked)
-    BODYFIT_RETURN_IF_ERROR(readPacking(h, p));
-  BODYFIT_ASSIGN_OR_RETURN(const ordered_json* definitions, definitionsFor(h, d.v));
+  ShapeModel::Parts p;
+  const InArray* basis = nullptr;
+  const ordered_json* definitions = nullptr;
+};
+
+// `packedOnly`: a file whose basis is not packed is refused, before its packing is read.
+Result<HeaderRead> readHeader(const FileLayout& layout, bool packedOnly) {
+  const Header h(layout.header);
+  HeaderRead r;
+  BODYFIT_RETURN_IF_ERROR(readHeaderFields(h, r.d, r.names, r.p));
+  BODYFIT_ASSIGN_OR_RETURN(r.basis, checkArrays(layout.arrays, r.d));
+  const bool packed = storageOf(*r.basis).value() == BasisStorage::kPacked;
+  if (packedOnly && !packed) return formatError("only packed files load in part");
+  if (packed) BODYFIT_RETURN_IF_ERROR(readPacking(h, r.p));
+  BODYFIT_ASSIGN_OR_RETURN(r.definitions, definitionsFor(h, r.d.v));
+  return r;
+}
+
+}  // namespace
+
+Result<ShapeModel> ShapeModel::fromBytes(const uint8_t* data, std::size_t size) {
+  BODYFIT_ASSIGN_OR_RETURN(FileLayout layout, readLayout(data, size));
+  BODYFIT_ASSIGN_OR_RETURN(HeaderRead header, readHeader(layout, false));
+  auto& [d, names, p, basis, definitions] = header;
   ShapeModel model;
   BODYFIT_RETURN_IF_ERROR(readArrays(layout, *basis, d, p, model.basisScale_));
   BODYFIT_RETURN_IF_ERROR(readDefinitions(*definitions, names, p));
@@ -1205,16 +1226,8 @@ Result<ShapeModel::Prefix> ShapeModel::fromPrefix(const uint8_t* data, std::size
     return Prefix{std::move(full), prefix.fileBytes};
   }
   const FileLayout& layout = prefix.layout;
-  const Header h(layout.header);
-  Dimensions d;
-  std::vector<std::string> names;
-  Parts p;
-  BODYFIT_RETURN_IF_ERROR(readHeaderFields(h, d, names, p));
-  BODYFIT_ASSIGN_OR_RETURN(const InArray* basis, checkArrays(layout.arrays, d));
-  if (storageOf(*basis).value() != BasisStorage::kPacked)
-    return formatError("only packed files load in part");
-  BODYFIT_RETURN_IF_ERROR(readPacking(h, p));
-  BODYFIT_ASSIGN_OR_RETURN(const ordered_json* definitions, definitionsFor(h, d.v));
+  BODYFIT_ASSIGN_OR_RETURN(HeaderRead header, readHeader(layout, true));
+  auto& [d, names, p, basis, definitions] = header;
   for (const InArray& a : layout.arrays)
     if (&a != basis && a.offset + a.bytes > layout.dataBytes)
       return formatError("incomplete: " + std::to_string(size) + " of " +
